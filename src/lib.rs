@@ -1,0 +1,6 @@
+//! truckbench: an open benchmark harness for autonomous-truck lateral control.
+//!
+//! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] →
+//! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
+
+pub mod road;
