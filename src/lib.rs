@@ -4,3 +4,5 @@
 //! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
 
 pub mod road;
+pub mod control;
+pub mod sim;

@@ -1,0 +1,92 @@
+//! The per-step trace of one scenario run, sampled at the controller rate.
+
+use serde::Serialize;
+
+use crate::control::ControllerInternals;
+
+/// A rigid-body pose, world_from_body.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pose {
+    pub position: [f64; 3],
+    /// Unit quaternion, scalar last.
+    pub rotation_xyzw: [f64; 4],
+}
+
+/// One sample of the closed loop. Cross-track errors are + left of the path, measured from
+/// each point's own closest-point projection onto the reference path.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceSample {
+    pub time_s: f64,
+    /// Station of the tracking point.
+    pub station_m: f64,
+    pub tractor: Pose,
+    pub fifth_wheel: Option<Pose>,
+    pub trailer: Option<Pose>,
+    pub tracking_point: [f64; 3],
+    pub steer_axle: [f64; 3],
+    pub drive_axle: [f64; 3],
+    pub hitch: Option<[f64; 3]>,
+    pub trailer_axle: Option<[f64; 3]>,
+    pub cte_tracking_m: f64,
+    pub cte_steer_axle_m: f64,
+    pub cte_drive_axle_m: f64,
+    pub cte_hitch_m: Option<f64>,
+    pub cte_trailer_axle_m: Option<f64>,
+    pub heading_error_rad: f64,
+    pub steer_cmd_rad: f64,
+    pub steer_meas_rad: f64,
+    pub speed_mps: f64,
+    pub target_speed_mps: f64,
+    pub lat_accel_tractor_mps2: f64,
+    pub lat_accel_trailer_mps2: Option<f64>,
+    pub articulation_rad: f64,
+    pub wheel_contacts: Vec<[f64; 3]>,
+    pub controller: ControllerInternals,
+    /// Wall time of the controller step; a timing field, kept out of deterministic results.
+    pub controller_compute_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EventKind {
+    /// A named point (axle, hitch) left its lane.
+    LaneDeparture { point: String },
+    /// The plant produced a non-finite or out-of-bounds quantity.
+    Divergence { body: String, quantity: String },
+    /// The controller returned an error.
+    ControllerFailure,
+    /// A saturation channel (steer angle, steer rate, LUT) became active.
+    Saturation { channel: String },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub time_s: f64,
+    pub station_m: f64,
+    pub kind: EventKind,
+    pub message: String,
+}
+
+/// The trace of one scenario run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trace {
+    pub scenario: String,
+    pub sample_dt_s: f64,
+    pub samples: Vec<TraceSample>,
+    pub events: Vec<Event>,
+}
+
+/// An axis-aligned box in a body frame, for drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Box3 {
+    pub half_extents_m: [f64; 3],
+    pub centre_in_body_m: [f64; 3],
+}
+
+/// Boxes that stand for the bodies in recordings and plots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BodyBoxes {
+    pub tractor: Box3,
+    pub fifth_wheel: Box3,
+    pub trailer: Option<Box3>,
+}
