@@ -12,9 +12,18 @@ pub struct Pose {
     pub rotation_xyzw: [f64; 4],
 }
 
+impl Default for Pose {
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            rotation_xyzw: [0.0, 0.0, 0.0, 1.0],
+        }
+    }
+}
+
 /// One sample of the closed loop. Cross-track errors are + left of the path, measured from
 /// each point's own closest-point projection onto the reference path.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TraceSample {
     pub time_s: f64,
     /// Station of the tracking point.

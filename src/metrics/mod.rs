@@ -1,0 +1,330 @@
+//! Metrics computed from a finished [`Trace`]: cross-track error per point, steering, lateral
+//! dynamics, lookahead behaviour, events. Definitions follow published-results.md §5: CTE is the
+//! signed lateral distance of each point from its own closest-point projection on the reference
+//! path; statistics exclude the first [`MetricsConfig::settle_s`] seconds.
+//!
+//! Timing quantities (controller compute time, real-time factor) are kept in [`Timing`], apart
+//! from the deterministic metrics, so results files can be compared byte for byte.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::SegmentClass;
+use crate::sim::{EventKind, Trace, TraceSample};
+
+const G_MPS2: f64 = 9.81;
+
+/// How metrics are windowed and what counts as leaving the lane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Start-up transient excluded from statistics, s. Default 5 s (published-results.md §5.3).
+    #[serde(default = "default_settle_s")]
+    pub settle_s: f64,
+    /// Lane width for departure events, m. Default 3.6 m (roads.md §5).
+    #[serde(default = "default_lane_width_m")]
+    pub lane_width_m: f64,
+}
+
+fn default_settle_s() -> f64 {
+    5.0
+}
+fn default_lane_width_m() -> f64 {
+    3.6
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            settle_s: default_settle_s(),
+            lane_width_m: default_lane_width_m(),
+        }
+    }
+}
+
+/// RMS, largest magnitude and 95th percentile of magnitude of a series.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    pub rms: f64,
+    pub max_abs: f64,
+    pub p95_abs: f64,
+}
+
+impl Stats {
+    /// `None` for an empty series.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Self> {
+        let mut abs: Vec<f64> = values.into_iter().map(f64::abs).collect();
+        if abs.is_empty() {
+            return None;
+        }
+        let rms = (abs.iter().map(|v| v * v).sum::<f64>() / abs.len() as f64).sqrt();
+        abs.sort_by(f64::total_cmp);
+        let max_abs = abs[abs.len() - 1];
+        Some(Self {
+            rms,
+            max_abs,
+            p95_abs: percentile_sorted(&abs, 0.95),
+        })
+    }
+}
+
+/// Nearest-rank percentile of sorted data.
+pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let rank = (q * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
+}
+
+/// Cross-track error statistics per reporting point (published-results.md codes in brackets).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CteMetrics {
+    pub tracking_point: Stats,
+    /// SA: steer-axle centre.
+    pub steer_axle: Stats,
+    /// TR: tractor drive-axle centre.
+    pub drive_axle: Stats,
+    pub hitch: Option<Stats>,
+    /// TT: trailer axle centre.
+    pub trailer_axle: Option<Stats>,
+}
+
+/// A lane departure or another event that fails the scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Departure {
+    pub point: String,
+    pub time_s: f64,
+    pub station_m: f64,
+    pub cte_m: f64,
+}
+
+/// Every deterministic metric of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScenarioMetrics {
+    /// Window the statistics cover, s.
+    pub window_s: [f64; 2],
+    pub distance_m: f64,
+    pub cte_m: CteMetrics,
+    pub heading_error_rad: Stats,
+    pub steer_rad: Stats,
+    pub steer_rate_radps: Stats,
+    /// Time with the controller's steer-angle or steer-rate saturation active, s.
+    pub steer_saturated_s: f64,
+    pub lat_accel_tractor_g: Stats,
+    pub lat_accel_trailer_g: Option<Stats>,
+    pub lat_jerk_tractor_mps3: Stats,
+    /// Peak trailer / peak tractor lateral acceleration (lane changes).
+    pub rearward_amplification: Option<f64>,
+    /// Trailer-axle minus steer-axle lateral offset: + when the trailer runs left of the tractor's path.
+    pub trailer_offtracking_m: Option<Stats>,
+    pub speed_mps: SpeedStats,
+    pub lookahead_m: Option<LookaheadStats>,
+    /// Time per segment class, s.
+    pub time_per_class_s: BTreeMap<String, f64>,
+    /// Steps where no clothoid candidate survived the checks.
+    pub no_survivor_steps: usize,
+    pub lut_saturated_steps: usize,
+    pub lane_departures: Vec<Departure>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpeedStats {
+    pub mean: f64,
+    pub max: f64,
+    /// RMS of speed minus target speed.
+    pub tracking_rms: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LookaheadStats {
+    pub mean: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// Wall-clock quantities: noisy, so kept apart from [`ScenarioMetrics`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    pub wall_s: f64,
+    pub real_time_factor: f64,
+    pub controller_p50_us: f64,
+    pub controller_p99_us: f64,
+}
+
+impl Timing {
+    pub fn of(trace: &Trace, wall_s: f64) -> Self {
+        let mut us: Vec<f64> = trace
+            .samples
+            .iter()
+            .map(|s| s.controller_compute_s * 1e6)
+            .collect();
+        us.sort_by(f64::total_cmp);
+        let sim_s = trace.samples.last().map_or(0.0, |s| s.time_s);
+        Self {
+            wall_s,
+            real_time_factor: if wall_s > 0.0 {
+                sim_s / wall_s
+            } else {
+                f64::INFINITY
+            },
+            controller_p50_us: percentile_sorted(&us, 0.50),
+            controller_p99_us: percentile_sorted(&us, 0.99),
+        }
+    }
+}
+
+/// Named points checked for lane departure, with their CTE accessor.
+type PointCte = (&'static str, fn(&TraceSample) -> Option<f64>);
+const DEPARTURE_POINTS: [PointCte; 4] = [
+    ("steer_axle", |s| Some(s.cte_steer_axle_m)),
+    ("drive_axle", |s| Some(s.cte_drive_axle_m)),
+    ("hitch", |s| s.cte_hitch_m),
+    ("trailer_axle", |s| s.cte_trailer_axle_m),
+];
+
+/// First time each axle centre leaves its lane (|CTE| > lane width / 2). Checked over the whole
+/// run, the settling window included: leaving the lane is never averaged away.
+pub fn lane_departures(trace: &Trace, lane_width_m: f64) -> Vec<Departure> {
+    let half = 0.5 * lane_width_m;
+    DEPARTURE_POINTS
+        .iter()
+        .filter_map(|(name, cte)| {
+            trace.samples.iter().find_map(|s| {
+                cte(s).filter(|e| e.abs() > half).map(|e| Departure {
+                    point: (*name).to_string(),
+                    time_s: s.time_s,
+                    station_m: s.station_m,
+                    cte_m: e,
+                })
+            })
+        })
+        .collect()
+}
+
+impl ScenarioMetrics {
+    /// Metrics of a trace; `None` when the trace ends before the settling window does.
+    pub fn of(trace: &Trace, cfg: &MetricsConfig) -> Option<Self> {
+        let win: Vec<&TraceSample> = trace
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= cfg.settle_s)
+            .collect();
+        if win.len() < 2 {
+            return None;
+        }
+        let dt = trace.sample_dt_s;
+        let opt_stats = |f: fn(&TraceSample) -> Option<f64>| {
+            let v: Vec<f64> = win.iter().filter_map(|s| f(s)).collect();
+            Stats::of(v)
+        };
+        let stats = |f: fn(&TraceSample) -> f64| Stats::of(win.iter().map(|s| f(s)));
+        let cte_m = CteMetrics {
+            tracking_point: stats(|s| s.cte_tracking_m)?,
+            steer_axle: stats(|s| s.cte_steer_axle_m)?,
+            drive_axle: stats(|s| s.cte_drive_axle_m)?,
+            hitch: opt_stats(|s| s.cte_hitch_m),
+            trailer_axle: opt_stats(|s| s.cte_trailer_axle_m),
+        };
+        let diff = |f: fn(&TraceSample) -> f64| {
+            Stats::of(win.windows(2).map(|w| (f(w[1]) - f(w[0])) / dt))
+        };
+        let lat_accel_tractor_g = stats(|s| s.lat_accel_tractor_mps2 / G_MPS2)?;
+        let lat_accel_trailer_g = opt_stats(|s| s.lat_accel_trailer_mps2.map(|a| a / G_MPS2));
+        let rearward_amplification = lat_accel_trailer_g
+            .filter(|_| lat_accel_tractor_g.max_abs > 0.0)
+            .map(|t| t.max_abs / lat_accel_tractor_g.max_abs);
+        let n = win.len() as f64;
+        let speed_mps = SpeedStats {
+            mean: win.iter().map(|s| s.speed_mps).sum::<f64>() / n,
+            max: win.iter().map(|s| s.speed_mps).fold(f64::MIN, f64::max),
+            tracking_rms: (win
+                .iter()
+                .map(|s| (s.speed_mps - s.target_speed_mps).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt(),
+        };
+        let la: Vec<f64> = win
+            .iter()
+            .filter_map(|s| s.controller.lookahead_m)
+            .collect();
+        let lookahead_m = (!la.is_empty()).then(|| LookaheadStats {
+            mean: la.iter().sum::<f64>() / la.len() as f64,
+            min: la.iter().copied().fold(f64::INFINITY, f64::min),
+            max: la.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        });
+        let mut time_per_class_s = BTreeMap::new();
+        for s in &win {
+            if let Some(c) = s.controller.segment_class {
+                let key = match c {
+                    SegmentClass::Straight => "straight",
+                    SegmentClass::Moderate => "moderate",
+                    SegmentClass::Tight => "tight",
+                };
+                *time_per_class_s.entry(key.to_string()).or_insert(0.0) += dt;
+            }
+        }
+        let first = win[0];
+        let last = win[win.len() - 1];
+        Some(Self {
+            window_s: [first.time_s, last.time_s],
+            distance_m: last.station_m - first.station_m,
+            cte_m,
+            heading_error_rad: stats(|s| s.heading_error_rad)?,
+            steer_rad: stats(|s| s.steer_meas_rad)?,
+            steer_rate_radps: diff(|s| s.steer_meas_rad)?,
+            steer_saturated_s: win
+                .iter()
+                .filter(|s| s.controller.steer_saturated || s.controller.rate_saturated)
+                .count() as f64
+                * dt,
+            lat_accel_tractor_g,
+            lat_accel_trailer_g,
+            lat_jerk_tractor_mps3: diff(|s| s.lat_accel_tractor_mps2)?,
+            rearward_amplification,
+            trailer_offtracking_m: opt_stats(|s| {
+                s.cte_trailer_axle_m.map(|t| s.cte_steer_axle_m - t)
+            }),
+            speed_mps,
+            lookahead_m,
+            time_per_class_s,
+            no_survivor_steps: win.iter().filter(|s| s.controller.no_survivor).count(),
+            lut_saturated_steps: win.iter().filter(|s| s.controller.lut_saturated).count(),
+            lane_departures: lane_departures(trace, cfg.lane_width_m),
+        })
+    }
+}
+
+/// Why a scenario counts as failed, if it does: any lane departure, divergence or controller
+/// failure.
+pub fn failure_reasons(trace: &Trace, metrics: Option<&ScenarioMetrics>) -> Vec<String> {
+    let mut out: Vec<String> = trace
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.kind,
+                EventKind::Divergence { .. } | EventKind::ControllerFailure
+            )
+        })
+        .map(|e| {
+            format!(
+                "t = {:.2} s, s = {:.1} m: {}",
+                e.time_s, e.station_m, e.message
+            )
+        })
+        .collect();
+    if let Some(m) = metrics {
+        out.extend(m.lane_departures.iter().map(|d| {
+            format!(
+                "t = {:.2} s, s = {:.1} m: {} left its lane (CTE {:+.2} m)",
+                d.time_s, d.station_m, d.point, d.cte_m
+            )
+        }));
+    } else {
+        out.push("run ended before the settling window; no metrics".to_string());
+    }
+    out
+}

@@ -1,0 +1,95 @@
+//! Metric definitions pinned on synthetic traces with known answers.
+
+use truckbench::metrics::{MetricsConfig, ScenarioMetrics, Stats, lane_departures};
+use truckbench::sim::{Trace, TraceSample};
+
+fn trace(n: usize, dt: f64, f: impl Fn(f64) -> TraceSample) -> Trace {
+    Trace {
+        scenario: "synthetic".into(),
+        sample_dt_s: dt,
+        samples: (0..n).map(|k| f(k as f64 * dt)).collect(),
+        events: vec![],
+    }
+}
+
+#[test]
+fn rms_of_a_sine_is_amplitude_over_root_two() {
+    // 20 whole periods of a 0.3 m, 0.5 Hz sine after the 5 s settling window.
+    let tr = trace(4501, 0.01, |t| TraceSample {
+        time_s: t,
+        station_m: 25.0 * t,
+        cte_tracking_m: 0.3 * (std::f64::consts::PI * t).sin(),
+        cte_steer_axle_m: 0.3 * (std::f64::consts::PI * t).sin(),
+        speed_mps: 25.0,
+        target_speed_mps: 25.0,
+        ..Default::default()
+    });
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    assert!(
+        (m.cte_m.steer_axle.rms - 0.3 / 2f64.sqrt()).abs() < 1e-4,
+        "{}",
+        m.cte_m.steer_axle.rms
+    );
+    assert!((m.cte_m.steer_axle.max_abs - 0.3).abs() < 1e-6);
+    // P(|sin| > y) = 1 − (2/π)·asin(y), so the 95th percentile of |0.3 sin| is 0.3·sin(0.475π)
+    // (to the phase step of the samples).
+    assert!((m.cte_m.steer_axle.p95_abs - 0.3 * (0.475 * std::f64::consts::PI).sin()).abs() < 1e-3);
+    assert!((m.distance_m - 25.0 * 40.0).abs() < 1e-6);
+}
+
+#[test]
+fn settling_window_is_excluded_from_statistics() {
+    let tr = trace(1001, 0.01, |t| TraceSample {
+        time_s: t,
+        cte_steer_axle_m: if t < 5.0 { 1.0 } else { 0.1 },
+        ..Default::default()
+    });
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    assert!((m.cte_m.steer_axle.rms - 0.1).abs() < 1e-12);
+    assert_eq!(m.window_s[0], 5.0);
+}
+
+#[test]
+fn step_lane_departure_is_reported_with_time_and_station() {
+    let tr = trace(2000, 0.01, |t| TraceSample {
+        time_s: t,
+        station_m: 20.0 * t,
+        cte_trailer_axle_m: Some(if t >= 12.34 { 1.85 } else { 0.2 }),
+        ..Default::default()
+    });
+    let d = lane_departures(&tr, 3.6);
+    assert_eq!(d.len(), 1);
+    assert_eq!(d[0].point, "trailer_axle");
+    assert!((d[0].time_s - 12.34).abs() < 0.011);
+    assert!((d[0].station_m - 20.0 * d[0].time_s).abs() < 1e-9);
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    assert_eq!(m.lane_departures, d);
+}
+
+#[test]
+fn staying_inside_the_lane_reports_no_departure() {
+    let tr = trace(1000, 0.01, |t| TraceSample {
+        time_s: t,
+        cte_steer_axle_m: 1.79 * (t).sin(),
+        ..Default::default()
+    });
+    assert!(lane_departures(&tr, 3.6).is_empty());
+}
+
+#[test]
+fn rearward_amplification_is_the_ratio_of_peak_lateral_accelerations() {
+    let tr = trace(1500, 0.01, |t| TraceSample {
+        time_s: t,
+        lat_accel_tractor_mps2: 2.0 * (t).sin(),
+        lat_accel_trailer_mps2: Some(2.5 * (t - 0.3).sin()),
+        ..Default::default()
+    });
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    let ra = m.rearward_amplification.unwrap();
+    assert!((ra - 1.25).abs() < 1e-3, "{ra}");
+}
+
+#[test]
+fn stats_of_an_empty_series_is_none() {
+    assert!(Stats::of(Vec::<f64>::new()).is_none());
+}
