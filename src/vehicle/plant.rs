@@ -1,0 +1,823 @@
+//! The rapier3d-f64 plant: bodies, multibody fifth wheel, ray-cast wheels, tyre forces, stepping.
+//!
+//! Per physics step (vehicle-physics.md §2.2): steering actuator → `reset_forces` + `reset_torques`
+//! → one ray per wheel position → suspension, tyre and wheel-spin update → `add_force_at_point`
+//! → aero drag → `step()` → divergence check.
+
+use nalgebra::{Point3, Quaternion, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::VehicleError;
+use super::actuators::{SteeringActuator, capped_drive_force_n};
+use super::params::{AxleParams, VehicleParams};
+use super::state::{BodyState, VehicleState, WheelState};
+use super::tyre::{G_MPS2, TyreModel};
+
+/// Out-of-bounds limits that count as divergence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DivergenceLimits {
+    /// Any body faster than this [m/s] (100 m/s: far beyond any truck).
+    pub max_speed_mps: f64,
+    /// Tilt of any body's z axis from the world z axis [rad] (60°: a truck has rolled over).
+    pub max_tilt_rad: f64,
+    /// Angular speed of any body [rad/s] (10 rad/s: no truck manoeuvre comes close).
+    pub max_angular_speed_radps: f64,
+    /// A unit whose wheels all miss the ground this long [s] has left the road surface.
+    pub max_airborne_s: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        Self {
+            max_speed_mps: 100.0,
+            max_tilt_rad: 60f64.to_radians(),
+            max_angular_speed_radps: 10.0,
+            max_airborne_s: 1.0,
+        }
+    }
+}
+
+/// Plant numerics. Defaults from vehicle-physics.md §0 and §2.3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantConfig {
+    /// Physics step [s]; 1 ms = the paper's 1000 Hz plant rate and resolves the σ/v ≈ 10 ms tyre lag.
+    pub dt_s: f64,
+    /// Rapier solver substeps per step (`num_solver_iterations`); 1 suffices at 1 ms (§4.3).
+    pub substeps: usize,
+    /// Slip denominators floor at this speed [m/s]: below it the tyre forces become viscous
+    /// (force ∝ sliding velocity) instead of singular — the low-speed blend (§6.1 step 8).
+    pub low_speed_mps: f64,
+    /// Relaxation time constant bounds σ/|v| [s] (§6.1 step 7).
+    pub relaxation_min_s: f64,
+    pub relaxation_max_s: f64,
+    pub divergence: DivergenceLimits,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 0.001,
+            substeps: 1,
+            low_speed_mps: 1.0,
+            relaxation_min_s: 1e-4,
+            relaxation_max_s: 0.25,
+            divergence: DivergenceLimits::default(),
+        }
+    }
+}
+
+/// Initial pose of the tractor's steer-axle centre (ground level) and forward speed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Ground height under the steer axle [m].
+    pub z_m: f64,
+    pub yaw_rad: f64,
+    pub speed_mps: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unit {
+    Tractor,
+    Trailer,
+}
+
+/// Per-wheel-position model and state.
+#[derive(Debug, Clone)]
+struct Wheel {
+    name: String,
+    unit: Unit,
+    /// Ray origin in body coordinates (above the static wheel centre).
+    hard_point: Vector,
+    /// Static distance hard point → ground along the ray [m].
+    static_length_m: f64,
+    steered: bool,
+    driven: bool,
+    /// Index of the axle partner (anti-roll bar) in `Plant::wheels`.
+    partner: usize,
+    /// +1 left, −1 right.
+    side: f64,
+    tyre: TyreModel,
+    n_tyres: f64,
+    radius_m: f64,
+    spin_inertia_kgm2: f64,
+    rolling_resistance: f64,
+    /// Spring in series with the tyre carcass (n·c_z) [N/m].
+    rate_n_per_m: f64,
+    damper_ns_per_m: f64,
+    anti_roll_n_per_m: f64,
+    bump_travel_m: f64,
+    rebound_travel_m: f64,
+    /// Spring force at the static ride height (this wheel's share of the static axle load) [N].
+    preload_n: f64,
+    // --- state ---
+    omega_radps: f64,
+    force_lat_n: f64,
+    compression_m: f64,
+    prev_compression_m: Option<f64>,
+    cached_tile: Option<ColliderHandle>,
+    out: WheelState,
+}
+
+/// Result of one wheel's ray cast.
+#[derive(Debug, Clone, Copy)]
+struct Contact {
+    point: Vector,
+    normal: Vector,
+    distance_m: f64,
+    mu: f64,
+    tile: ColliderHandle,
+}
+
+/// The vehicle plant.
+pub struct Plant {
+    params: VehicleParams,
+    cfg: PlantConfig,
+    world: PhysicsWorld,
+    tractor: RigidBodyHandle,
+    plate: Option<RigidBodyHandle>,
+    trailer: Option<RigidBodyHandle>,
+    wheels: Vec<Wheel>,
+    steering: SteeringActuator,
+    drive_cmd_n: f64,
+    brake_cmd_n: f64,
+    time_s: f64,
+    /// Previous CG velocities (tractor, trailer) for the lateral acceleration read-out.
+    prev_cg_vel: [Option<Vector>; 2],
+    lat_accel: [f64; 2],
+    airborne_s: [f64; 2],
+}
+
+fn to_na(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+impl Plant {
+    pub fn new(
+        params: &VehicleParams,
+        ground: Vec<Collider>,
+        start: StartPose,
+        cfg: &PlantConfig,
+    ) -> Result<Self, VehicleError> {
+        params
+            .validate()
+            .map_err(|(field, message)| VehicleError::Invalid {
+                path: "<params>".into(),
+                field,
+                message,
+            })?;
+        if !(cfg.dt_s > 0.0 && cfg.dt_s <= 0.02) || cfg.substeps == 0 {
+            return Err(VehicleError::Invalid {
+                path: "<plant config>".into(),
+                field: "dt_s / substeps".into(),
+                message: format!(
+                    "need 0 < dt_s ≤ 0.02 and substeps ≥ 1, got {} / {}",
+                    cfg.dt_s, cfg.substeps
+                ),
+            });
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -G_MPS2);
+        world.integration_parameters.dt = cfg.dt_s;
+        world.integration_parameters.num_solver_iterations = cfg.substeps;
+        for co in ground {
+            world.colliders.insert(co);
+        }
+
+        let t = &params.tractor;
+        let rot = Rotation::from_rotation_z(start.yaw_rad);
+        let origin = Vector::new(start.x_m, start.y_m, start.z_m);
+        let world_pose = |local: Vector| Pose::from_parts(origin + rot * local, rot);
+        let loads = params.static_loads();
+        let kingpin_local = Vector::new(
+            -params.kingpin_behind_steer_axle_m(),
+            0.0,
+            t.fifth_wheel.height_m,
+        );
+        let cg_local = Vector::new(-t.cg_x_m, 0.0, t.cg_height_m);
+
+        // Tractor mass without the plate (when a trailer is coupled), combined CG kept.
+        let plate_kg = if params.has_trailer() {
+            t.fifth_wheel.plate_mass_kg
+        } else {
+            0.0
+        };
+        let body_kg = t.mass_kg - plate_kg;
+        let body_com = (cg_local * t.mass_kg - kingpin_local * plate_kg) / body_kg;
+        let plate_i = if params.has_trailer() {
+            t.fifth_wheel.plate_inertia_kgm2
+        } else {
+            0.0
+        };
+        let ti = &t.inertia_kgm2;
+        let tractor = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(world_pose(Vector::ZERO))
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    body_com,
+                    body_kg,
+                    Vector::new(ti.xx - plate_i, ti.yy - plate_i, ti.zz - plate_i),
+                )),
+        );
+
+        let mut wheels = Vec::new();
+        add_axle(
+            &mut wheels,
+            "steer",
+            Unit::Tractor,
+            &t.steer_axle,
+            0.0,
+            loads.steer_n,
+            true,
+            false,
+        )?;
+        add_axle(
+            &mut wheels,
+            "drive",
+            Unit::Tractor,
+            &t.drive_axle,
+            -t.wheelbase_m,
+            loads.drive_n,
+            false,
+            true,
+        )?;
+
+        let (mut plate, mut trailer) = (None, None);
+        if let (Some(tr), Some(trailer_load_n)) = (&params.trailer, loads.trailer_n) {
+            let fw = &t.fifth_wheel;
+            let p = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(world_pose(kingpin_local))
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        fw.plate_mass_kg,
+                        Vector::splat(fw.plate_inertia_kgm2),
+                    )),
+            );
+            let trailer_origin = Vector::new(kingpin_local.x, 0.0, 0.0);
+            let i = &tr.inertia_kgm2;
+            let b = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(world_pose(trailer_origin))
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::new(-tr.cg_x_m, 0.0, tr.cg_height_m),
+                        tr.tare_kg + tr.payload_kg,
+                        Vector::new(i.xx, i.yy, i.zz),
+                    )),
+            );
+            let pitch = RevoluteJointBuilder::new(Vector::Y)
+                .local_anchor1(kingpin_local)
+                .local_anchor2(Vector::ZERO)
+                .limits([-fw.pitch_limit_rad, fw.pitch_limit_rad])
+                .contacts_enabled(false);
+            let yaw = RevoluteJointBuilder::new(Vector::Z)
+                .local_anchor1(Vector::ZERO)
+                .local_anchor2(Vector::new(0.0, 0.0, fw.height_m))
+                .limits([-fw.yaw_limit_rad, fw.yaw_limit_rad])
+                .contacts_enabled(false);
+            world
+                .multibody_joints
+                .insert(tractor, p, pitch, true)
+                .ok_or_else(|| VehicleError::Build("fifth-wheel pitch joint rejected".into()))?;
+            world
+                .multibody_joints
+                .insert(p, b, yaw, true)
+                .ok_or_else(|| VehicleError::Build("articulation joint rejected".into()))?;
+            add_axle(
+                &mut wheels,
+                "trailer",
+                Unit::Trailer,
+                &tr.axle,
+                -tr.axle_x_m,
+                trailer_load_n,
+                false,
+                false,
+            )?;
+            plate = Some(p);
+            trailer = Some(b);
+        }
+
+        // Initial speed: multibody links ignore set_linvel (§4.1), so write the root's generalized velocity.
+        let v0 = rot * Vector::new(start.speed_mps, 0.0, 0.0);
+        match world.multibody_joints.rigid_body_link(tractor).copied() {
+            Some(link) => {
+                let mb = world
+                    .multibody_joints
+                    .get_multibody_mut(link.multibody)
+                    .ok_or_else(|| VehicleError::Build("multibody missing".into()))?;
+                let mut gv = mb.generalized_velocity_mut();
+                gv[0] = v0.x;
+                gv[1] = v0.y;
+                gv[2] = v0.z;
+            }
+            None => {
+                if let Some(rb) = world.bodies.get_mut(tractor) {
+                    rb.set_linvel(v0, true);
+                }
+            }
+        }
+        for w in &mut wheels {
+            w.omega_radps = start.speed_mps / w.radius_m;
+        }
+        // Rays see the ground only after the broad phase has been built (§3).
+        world.detect_collisions(&(), &());
+
+        let steering = SteeringActuator::new(&t.steering, cfg.dt_s, 0.0);
+        Ok(Self {
+            params: params.clone(),
+            cfg: cfg.clone(),
+            world,
+            tractor,
+            plate,
+            trailer,
+            wheels,
+            steering,
+            drive_cmd_n: 0.0,
+            brake_cmd_n: 0.0,
+            time_s: 0.0,
+            prev_cg_vel: [None, None],
+            lat_accel: [0.0, 0.0],
+            airborne_s: [0.0, 0.0],
+        })
+    }
+
+    /// Road-wheel angle demand [rad]; limit, delay, lag and rate limit act inside the plant.
+    pub fn set_steer_command(&mut self, steer_rad: f64) {
+        self.steering.set_command(steer_rad);
+    }
+
+    /// Drive and brake force demands at the wheels [N], both ≥ 0 (negative values are taken as 0).
+    pub fn set_longitudinal(&mut self, drive_force_n: f64, brake_force_n: f64) {
+        self.drive_cmd_n = if drive_force_n.is_finite() {
+            drive_force_n.max(0.0)
+        } else {
+            0.0
+        };
+        self.brake_cmd_n = if brake_force_n.is_finite() {
+            brake_force_n.max(0.0)
+        } else {
+            0.0
+        };
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    pub fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    fn unit_body(&self, unit: Unit) -> RigidBodyHandle {
+        match (unit, self.trailer) {
+            (Unit::Trailer, Some(h)) => h,
+            _ => self.tractor,
+        }
+    }
+
+    /// Cast one wheel's ray: first against the tile it hit last step (a plain shape cast, no
+    /// broad phase), then through the query pipeline.
+    fn cast(&self, w: &Wheel, ray: &Ray, max_toi: f64) -> Option<Contact> {
+        let contact = |tile: ColliderHandle, co: &Collider, hit: RayIntersection| Contact {
+            point: ray.point_at(hit.time_of_impact),
+            normal: hit.normal,
+            distance_m: hit.time_of_impact,
+            mu: co.friction(),
+            tile,
+        };
+        if let Some(h) = w.cached_tile
+            && let Some(co) = self.world.colliders.get(h)
+            && let Some(hit) = co
+                .shape()
+                .cast_ray_and_get_normal(co.position(), ray, max_toi, true)
+        {
+            return Some(contact(h, co, hit));
+        }
+        let filter = QueryFilter::exclude_dynamic().exclude_sensors();
+        let qp = self.world.broad_phase.as_query_pipeline(
+            self.world.narrow_phase.query_dispatcher(),
+            &self.world.bodies,
+            &self.world.colliders,
+            filter,
+        );
+        let (h, hit) = qp.cast_ray_and_get_normal(ray, max_toi, true)?;
+        let co = self.world.colliders.get(h)?;
+        Some(contact(h, co, hit))
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) -> Result<(), VehicleError> {
+        let dt = self.cfg.dt_s;
+        self.steering.step(dt);
+        let l1 = self.params.tractor.wheelbase_m;
+
+        // Ray casts and suspension compressions from the current poses.
+        let mut contacts = Vec::with_capacity(self.wheels.len());
+        for w in &self.wheels {
+            let rb = &self.world.bodies[self.unit_body(w.unit)];
+            let pose = rb.position();
+            let down = pose.rotation * Vector::new(0.0, 0.0, -1.0);
+            let ray = Ray::new(pose.transform_point(w.hard_point), down);
+            contacts.push(self.cast(w, &ray, w.static_length_m + w.rebound_travel_m));
+        }
+        for (w, c) in self.wheels.iter_mut().zip(&contacts) {
+            w.compression_m = match c {
+                Some(c) => w.static_length_m - c.distance_m,
+                None => -w.rebound_travel_m,
+            };
+        }
+
+        // Drive and brake distribution.
+        let speed = self.forward_speed_mps();
+        let mut drive_fz = 0.0;
+        let mut drive_mu_fz = 0.0;
+        let mut total_fz = 0.0;
+        let mut fz = vec![0.0; self.wheels.len()];
+        for (i, w) in self.wheels.iter().enumerate() {
+            let Some(c) = &contacts[i] else { continue };
+            let x = w.compression_m;
+            let rate = w.prev_compression_m.map_or(0.0, |p| (x - p) / dt);
+            let partner_x = self.wheels[w.partner].compression_m;
+            let mut f = w.preload_n
+                + w.rate_n_per_m * x
+                + w.damper_ns_per_m * rate
+                + w.anti_roll_n_per_m * (x - partner_x);
+            if x > w.bump_travel_m {
+                f += 10.0 * w.rate_n_per_m * (x - w.bump_travel_m);
+            }
+            fz[i] = f.max(0.0);
+            total_fz += fz[i];
+            if w.driven {
+                drive_fz += fz[i];
+                drive_mu_fz += c.mu * fz[i];
+            }
+        }
+        let drive_n = capped_drive_force_n(
+            &self.params.tractor.powertrain,
+            self.drive_cmd_n,
+            speed,
+            drive_mu_fz,
+        );
+        let brake_n = self.brake_cmd_n;
+
+        // Tyre forces.
+        let v_low = self.cfg.low_speed_mps;
+        let mut applied: Vec<(RigidBodyHandle, Vector, Vector)> =
+            Vec::with_capacity(self.wheels.len());
+        let steer_angles = self
+            .steering
+            .wheel_angles(self.params.tractor.steer_axle.track_m, l1);
+        for i in 0..self.wheels.len() {
+            let body = self.unit_body(self.wheels[i].unit);
+            let rb = &self.world.bodies[body];
+            let w = &mut self.wheels[i];
+            w.prev_compression_m = contacts[i].map(|_| w.compression_m);
+            let Some(c) = contacts[i] else {
+                w.force_lat_n = 0.0;
+                // A wheel in the air spins freely (no drive: the open differential sends torque to the
+                // loaded side in reality; here it is simply not applied).
+                w.out = WheelState {
+                    contact: None,
+                    load_n: 0.0,
+                    force_long_n: 0.0,
+                    force_lat_n: 0.0,
+                    slip_ratio: 0.0,
+                    slip_angle_rad: 0.0,
+                    compression_m: w.compression_m,
+                    name: w.name.clone(),
+                };
+                continue;
+            };
+            let load = fz[i];
+            let body_rot = rb.position().rotation;
+            let delta = if w.steered {
+                if w.side > 0.0 {
+                    steer_angles.0
+                } else {
+                    steer_angles.1
+                }
+            } else {
+                0.0
+            };
+            let heading = body_rot * Vector::new(delta.cos(), delta.sin(), 0.0);
+            let n = c.normal;
+            let ex = (heading - n * heading.dot(n)).normalize();
+            let ey = n.cross(ex);
+            let v = rb.velocity_at_point(c.point);
+            let vx = v.dot(ex);
+            let vy = v.dot(ey);
+            let den = vx.abs().max(v_low);
+            let kappa = (w.omega_radps * w.radius_m - vx) / den;
+            let tan_alpha = vy / den;
+            let f_ss = w.tyre.steady_force(w.n_tyres, load, kappa, tan_alpha, c.mu);
+            let tau = (w.tyre.relaxation_length_m(load / w.n_tyres) / den)
+                .clamp(self.cfg.relaxation_min_s, self.cfg.relaxation_max_s);
+            w.force_lat_n += (f_ss.lat_n - w.force_lat_n) * (1.0 - (-dt / tau).exp());
+            let fx = f_ss.long_n;
+
+            // Drive torque split in proportion to load (a locked-differential idealisation: no
+            // inner-wheel spin-up in tight turns). Wheel spin, semi-implicit in the slip stiffness so the stiff spin mode stays stable.
+            let drive_t = if w.driven && drive_fz > 0.0 {
+                drive_n * w.radius_m * load / drive_fz.max(1e-9)
+            } else {
+                0.0
+            };
+            let brake_t = if total_fz > 0.0 {
+                (brake_n * load / total_fz).min(c.mu * load) * w.radius_m
+            } else {
+                0.0
+            };
+            let rr_t = w.rolling_resistance * load * w.radius_m;
+            let dfx_domega =
+                w.n_tyres * w.tyre.slip_stiffness_n(load / w.n_tyres) * w.radius_m / den;
+            let i_eff = w.spin_inertia_kgm2 + dt * w.radius_m * dfx_domega;
+            let omega_free = w.omega_radps + dt * (drive_t - w.radius_m * fx) / i_eff;
+            let dissipate = dt * (brake_t + rr_t) / i_eff;
+            w.omega_radps = if omega_free.abs() <= dissipate {
+                0.0
+            } else {
+                omega_free - dissipate * omega_free.signum()
+            };
+
+            let force = ex * fx + ey * w.force_lat_n + body_rot * Vector::new(0.0, 0.0, load);
+            applied.push((body, force, c.point));
+            w.cached_tile = Some(c.tile);
+            w.out = WheelState {
+                name: w.name.clone(),
+                contact: Some(Point3::from(to_na(c.point))),
+                load_n: load,
+                slip_ratio: kappa,
+                slip_angle_rad: tan_alpha.atan(),
+                force_long_n: fx,
+                force_lat_n: w.force_lat_n,
+                compression_m: w.compression_m,
+            };
+        }
+
+        // Apply: clear last step's user force AND torque (add_force_at_point accumulates both, §2.2).
+        for h in [Some(self.tractor), self.plate, self.trailer]
+            .into_iter()
+            .flatten()
+        {
+            if let Some(rb) = self.world.bodies.get_mut(h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+        for (h, f, p) in applied {
+            self.world.bodies[h].add_force_at_point(f, p, false);
+        }
+        // Aero drag of the whole vehicle at the tractor CG, against the tractor's forward motion.
+        let aero = &self.params.tractor.aero;
+        let rb = &mut self.world.bodies[self.tractor];
+        let fwd = rb.position().rotation * Vector::X;
+        let drag = 0.5 * aero.air_density_kgpm3 * aero.cda_m2 * speed * speed.abs();
+        rb.add_force(-fwd * drag, false);
+
+        self.world.step();
+        self.time_s += dt;
+        self.update_lat_accel(dt);
+        self.check_divergence(&contacts)
+    }
+
+    fn forward_speed_mps(&self) -> f64 {
+        let rb = &self.world.bodies[self.tractor];
+        let pose = rb.position();
+        rb.velocity_at_point(pose.translation)
+            .dot(pose.rotation * Vector::X)
+    }
+
+    fn update_lat_accel(&mut self, dt: f64) {
+        for (k, h) in [Some(self.tractor), self.trailer].into_iter().enumerate() {
+            let Some(h) = h else { continue };
+            let rb = &self.world.bodies[h];
+            let v = rb.linvel();
+            if let Some(prev) = self.prev_cg_vel[k] {
+                self.lat_accel[k] = ((v - prev) / dt).dot(rb.position().rotation * Vector::Y);
+            }
+            self.prev_cg_vel[k] = Some(v);
+        }
+    }
+
+    fn check_divergence(&mut self, contacts: &[Option<Contact>]) -> Result<(), VehicleError> {
+        let lim = &self.cfg.divergence;
+        let diverged = |body: &str, quantity: String| VehicleError::Diverged {
+            time_s: self.time_s,
+            body: body.to_string(),
+            quantity,
+        };
+        for (name, h) in [
+            ("tractor", Some(self.tractor)),
+            ("fifth_wheel", self.plate),
+            ("trailer", self.trailer),
+        ] {
+            let Some(h) = h else { continue };
+            let rb = &self.world.bodies[h];
+            let p = rb.position();
+            let (v, w) = (rb.linvel(), rb.angvel());
+            let finite = p.translation.is_finite()
+                && p.rotation.is_finite()
+                && v.is_finite()
+                && w.is_finite();
+            if !finite {
+                return Err(diverged(name, "non-finite pose or velocity".into()));
+            }
+            if v.length() > lim.max_speed_mps {
+                return Err(diverged(
+                    name,
+                    format!("speed {:.1} m/s > {} m/s", v.length(), lim.max_speed_mps),
+                ));
+            }
+            if w.length() > lim.max_angular_speed_radps {
+                return Err(diverged(
+                    name,
+                    format!(
+                        "angular speed {:.2} rad/s > {} rad/s",
+                        w.length(),
+                        lim.max_angular_speed_radps
+                    ),
+                ));
+            }
+            let tilt = (p.rotation * Vector::Z).z.clamp(-1.0, 1.0).acos();
+            if tilt > lim.max_tilt_rad {
+                return Err(diverged(
+                    name,
+                    format!(
+                        "roll/pitch tilt {:.1}° > {:.1}°",
+                        tilt.to_degrees(),
+                        lim.max_tilt_rad.to_degrees()
+                    ),
+                ));
+            }
+        }
+        for w in &self.wheels {
+            if !(w.omega_radps.is_finite() && w.force_lat_n.is_finite()) {
+                return Err(diverged(
+                    &w.name,
+                    "non-finite wheel spin or tyre force".into(),
+                ));
+            }
+        }
+        for (k, unit) in [Unit::Tractor, Unit::Trailer].into_iter().enumerate() {
+            let mut any_wheel = false;
+            let mut touching = false;
+            for (w, c) in self.wheels.iter().zip(contacts) {
+                if w.unit == unit {
+                    any_wheel = true;
+                    touching |= c.is_some();
+                }
+            }
+            if !any_wheel {
+                continue;
+            }
+            self.airborne_s[k] = if touching {
+                0.0
+            } else {
+                self.airborne_s[k] + self.cfg.dt_s
+            };
+            if self.airborne_s[k] > lim.max_airborne_s {
+                let name = if unit == Unit::Tractor {
+                    "tractor"
+                } else {
+                    "trailer"
+                };
+                return Err(diverged(
+                    name,
+                    format!(
+                        "no wheel on the ground for {:.2} s (fell through or left the mesh)",
+                        self.airborne_s[k]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn body_state(&self, h: RigidBodyHandle) -> BodyState {
+        let rb = &self.world.bodies[h];
+        let p = rb.position();
+        let q = p.rotation;
+        BodyState {
+            position: Point3::from(to_na(p.translation)),
+            rotation: UnitQuaternion::new_normalize(Quaternion::new(q.w, q.x, q.y, q.z)),
+            linvel_mps: to_na(rb.velocity_at_point(p.translation)),
+            angvel_radps: to_na(rb.angvel()),
+        }
+    }
+
+    /// Read-out of the current state.
+    pub fn state(&self) -> VehicleState {
+        let t = &self.params.tractor;
+        let tractor = self.body_state(self.tractor);
+        let fifth_wheel = self.plate.map(|h| self.body_state(h));
+        let trailer = self.trailer.map(|h| self.body_state(h));
+        let tr = self.params.trailer.as_ref();
+        let articulation_rad = match (&fifth_wheel, &trailer) {
+            (Some(p), Some(b)) => {
+                let v = p.rotation.inverse() * (b.rotation * Vector3::x());
+                -v.y.atan2(v.x)
+            }
+            _ => 0.0,
+        };
+        let fwd = tractor.rotation * Vector3::x();
+        VehicleState {
+            time_s: self.time_s,
+            steer_axle: tractor.position,
+            drive_axle: tractor.to_world(Vector3::new(-t.wheelbase_m, 0.0, 0.0)),
+            hitch: fifth_wheel.map(|p| p.position),
+            trailer_cg: trailer
+                .zip(tr)
+                .map(|(b, p)| b.to_world(Vector3::new(-p.cg_x_m, 0.0, p.cg_height_m))),
+            trailer_axle: trailer
+                .zip(tr)
+                .map(|(b, p)| b.to_world(Vector3::new(-p.axle_x_m, 0.0, 0.0))),
+            articulation_rad,
+            steer_rad: self.steering.angle_rad(),
+            handwheel_rad: self.steering.angle_rad() * t.steering.ratio,
+            speed_mps: tractor.linvel_mps.dot(&fwd),
+            yaw_rate_radps: tractor.angvel_radps.dot(&(tractor.rotation * Vector3::z())),
+            lat_accel_tractor_mps2: self.lat_accel[0],
+            lat_accel_trailer_mps2: self.trailer.map(|_| self.lat_accel[1]),
+            wheels: self.wheels.iter().map(|w| w.out.clone()).collect(),
+            tractor,
+            fifth_wheel,
+            trailer,
+        }
+    }
+}
+
+/// Append the two wheel positions of one axle at body x `x_m`, sharing `axle_load_n` statically.
+#[allow(clippy::too_many_arguments)]
+fn add_axle(
+    wheels: &mut Vec<Wheel>,
+    name: &str,
+    unit: Unit,
+    a: &AxleParams,
+    x_m: f64,
+    axle_load_n: f64,
+    steered: bool,
+    driven: bool,
+) -> Result<(), VehicleError> {
+    let tyre = TyreModel::new(&a.tyre).ok_or_else(|| VehicleError::Invalid {
+        path: "<params>".into(),
+        field: format!("{name}.tyre.load_index"),
+        message: format!("{} is outside 120..=170", a.tyre.load_index),
+    })?;
+    let n = a.tyres_per_side as f64;
+    let cz = n * tyre.vertical_n_per_m;
+    // Ray origin above the static wheel centre by the bump travel plus a margin, so the ray always
+    // starts above the road surface (trimeshes are hollow, §3).
+    let static_length_m = a.tyre.radius_m + a.bump_travel_m + 0.2;
+    let first = wheels.len();
+    for (side, label) in [(1.0, "left"), (-1.0, "right")] {
+        wheels.push(Wheel {
+            name: format!("{name}_{label}"),
+            unit,
+            hard_point: Vector::new(x_m, side * 0.5 * a.track_m, static_length_m),
+            static_length_m,
+            steered,
+            driven,
+            partner: if side > 0.0 { first + 1 } else { first },
+            side,
+            tyre: tyre.clone(),
+            n_tyres: n,
+            radius_m: a.tyre.radius_m,
+            spin_inertia_kgm2: n * a.tyre.spin_inertia_kgm2,
+            rolling_resistance: a.tyre.rolling_resistance,
+            rate_n_per_m: a.spring_n_per_m * cz / (a.spring_n_per_m + cz),
+            damper_ns_per_m: a.damper_ns_per_m,
+            anti_roll_n_per_m: a.anti_roll_n_per_m,
+            bump_travel_m: a.bump_travel_m,
+            rebound_travel_m: a.rebound_travel_m,
+            preload_n: 0.5 * axle_load_n,
+            omega_radps: 0.0,
+            force_lat_n: 0.0,
+            compression_m: 0.0,
+            prev_compression_m: None,
+            cached_tile: None,
+            out: WheelState {
+                name: format!("{name}_{label}"),
+                contact: None,
+                load_n: 0.0,
+                slip_ratio: 0.0,
+                slip_angle_rad: 0.0,
+                force_long_n: 0.0,
+                force_lat_n: 0.0,
+                compression_m: 0.0,
+            },
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! Shared helpers for the vehicle integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use truckbench::vehicle::VehicleParams;
+use truckbench::vehicle::validate::{Check, format_table};
+
+pub fn vehicles_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles")
+}
+
+pub fn tractor() -> VehicleParams {
+    VehicleParams::from_file(&vehicles_dir().join("tractor_4x2.json")).unwrap()
+}
+
+pub fn combination() -> VehicleParams {
+    VehicleParams::from_file(&vehicles_dir().join("tractor_semitrailer.json")).unwrap()
+}
+
+/// Print the table (visible with --nocapture) and fail on any failed row.
+pub fn assert_pass(checks: &[Check]) {
+    println!("{}", format_table(checks));
+    assert!(!checks.is_empty());
+    for c in checks {
+        assert!(c.pass, "{c:?}");
+    }
+}
