@@ -7,3 +7,4 @@ pub mod control;
 pub mod metrics;
 pub mod road;
 pub mod sim;
+pub mod vehicle;
