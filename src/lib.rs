@@ -5,6 +5,7 @@
 
 pub mod control;
 pub mod metrics;
+pub mod report;
 pub mod road;
 pub mod sim;
 pub mod vehicle;
