@@ -1,13 +1,7 @@
 //! Reports: `results.json` (versioned, deterministic apart from its timing section),
 //! `report.md` against the published figures, and PNG plots.
-
-pub mod markdown;
 pub mod plots;
-pub mod results;
-
-use std::path::{Path, PathBuf};
-
-pub use results::write_atomic;
+use std::path::PathBuf;
 
 /// What went wrong writing or reading a report artefact, naming the file.
 #[derive(Debug, thiserror::Error)]
@@ -36,11 +30,4 @@ pub enum ReportError {
     Merge(String),
     #[error("report formatting: {0}")]
     Format(String),
-}
-
-/// Write `report.md` next to `results.json`.
-pub fn write_report(res: &results::SuiteResults, dir: &Path) -> Result<(), ReportError> {
-    let published = markdown::Published::shipped()?;
-    let md = markdown::render(res, &published)?;
-    write_atomic(&dir.join("report.md"), md.as_bytes())
 }
