@@ -3,14 +3,17 @@
 
 use std::path::{Path, PathBuf};
 
-use truckbench::control::ControllerInternals;
+mod common {
+    pub mod plot_fixture;
+}
+
+use common::plot_fixture::{arc_road, synthetic_trace, winding_road};
 use truckbench::report::ReportError;
 use truckbench::report::plots::{
     BarGroup, StudyPoint, StudySeries, plot_bars, plot_published_vs_simulated, plot_run,
     plot_tracking_point_study,
 };
-use truckbench::road::{Centreline, Node, Provenance, Road};
-use truckbench::sim::{Pose, Trace, TraceSample};
+use truckbench::sim::Trace;
 
 const ODBL: &str = "I-84 road data © OpenStreetMap contributors, available under the Open Database Licence (ODbL) \
                     — https://www.openstreetmap.org/copyright";
@@ -22,104 +25,6 @@ fn out_dir(test: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-/// A 1500 m left-hand arc of radius 300 m: round on the bird's-eye view only if the axes are equal.
-fn arc_road() -> Road {
-    let r = 300.0;
-    let centreline = Centreline::resample(0.0, 1500.0, |s| Node {
-        s_m: s,
-        x_m: r * (s / r).sin(),
-        y_m: r * (1.0 - (s / r).cos()),
-        z_m: 0.0,
-        heading_rad: s / r,
-        curvature_1pm: 1.0 / r,
-        grade: 0.0,
-        superelevation: 0.0,
-    })
-    .unwrap();
-    Road {
-        name: "arc_r300".into(),
-        centreline,
-        lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
-        lane_count: 1,
-        provenance: Provenance::default(),
-    }
-}
-
-fn pose(p: [f64; 3]) -> Pose {
-    Pose {
-        position: p,
-        rotation_xyzw: [0.0, 0.0, 0.0, 1.0],
-    }
-}
-
-/// A tractor-semitrailer driving the arc at 90 km/h with sinusoidal errors, 100 Hz samples.
-fn synthetic_trace(road: &Road, with_trailer: bool) -> Trace {
-    let speed_mps = 25.0;
-    let dt = 0.01;
-    let n = (road.length_m() / speed_mps / dt) as usize;
-    let samples = (0..n)
-        .map(|i| {
-            let t = i as f64 * dt;
-            let s = speed_mps * t;
-            let rp = road.eval(s);
-            let n_l = rp.left_normal();
-            let at = |lateral_m: f64, back_m: f64| {
-                let q = road.eval((s - back_m).max(0.0));
-                let nl = q.left_normal();
-                [
-                    q.position.x + nl.x * lateral_m,
-                    q.position.y + nl.y * lateral_m,
-                    0.0,
-                ]
-            };
-            let cte_sa = 0.06 * (0.9 * t).sin();
-            let cte_tr = 0.08 * (0.9 * t - 0.4).sin();
-            let cte_tt = 0.3 * (0.9 * t - 1.0).sin() + 0.15;
-            let steer = [
-                rp.position.x + n_l.x * cte_sa,
-                rp.position.y + n_l.y * cte_sa,
-                0.0,
-            ];
-            let trailer_axle = with_trailer.then(|| at(cte_tt, 13.0));
-            TraceSample {
-                time_s: t,
-                station_m: s,
-                tractor: pose(steer),
-                fifth_wheel: None,
-                trailer: trailer_axle.map(pose),
-                tracking_point: steer,
-                steer_axle: steer,
-                drive_axle: at(cte_tr, 3.5),
-                hitch: None,
-                trailer_axle,
-                cte_tracking_m: cte_sa,
-                cte_steer_axle_m: cte_sa,
-                cte_drive_axle_m: cte_tr,
-                cte_hitch_m: None,
-                cte_trailer_axle_m: with_trailer.then_some(cte_tt),
-                heading_error_rad: 0.0,
-                steer_cmd_rad: 0.02,
-                steer_meas_rad: 0.02,
-                speed_mps: speed_mps + 0.3 * (0.2 * t).sin(),
-                target_speed_mps: speed_mps,
-                lat_accel_tractor_mps2: speed_mps * speed_mps / 300.0 + 0.2 * (0.9 * t).cos(),
-                lat_accel_trailer_mps2: with_trailer
-                    .then(|| speed_mps * speed_mps / 300.0 + 0.4 * (0.9 * t).cos()),
-                articulation_rad: 0.04,
-                wheel_contacts: Vec::new(),
-                controller: ControllerInternals::default(),
-                controller_compute_s: 1e-5,
-            }
-        })
-        .collect();
-    Trace {
-        scenario: "arc_r300 / tractor-semitrailer".into(),
-        sample_dt_s: dt,
-        samples,
-        events: Vec::new(),
-    }
 }
 
 /// Decoded RGB8 image.
@@ -203,7 +108,7 @@ fn assert_plot(path: &Path, width: u32, height: u32) -> Png {
 #[test]
 fn plot_run_writes_path_and_time_pngs_with_footer() {
     let road = arc_road();
-    let trace = synthetic_trace(&road, true);
+    let trace = synthetic_trace(&road, 25.0, true);
     let dir = out_dir("run");
     let files = plot_run(&trace, &road, &dir, "arc_b", ODBL).unwrap();
     assert_eq!(
@@ -222,9 +127,20 @@ fn plot_run_writes_path_and_time_pngs_with_footer() {
 }
 
 #[test]
+fn plot_run_handles_a_long_winding_run_with_many_station_markers() {
+    // 46,000 samples over 9.2 km: 46 station markers, labels thinned to every 1 km.
+    let road = winding_road(9200.0);
+    let trace = synthetic_trace(&road, 20.0, true);
+    assert_eq!(trace.samples.len(), 46_000);
+    let files = plot_run(&trace, &road, &out_dir("winding"), "winding_b", ODBL).unwrap();
+    assert_plot(&files[0], 1400, 900);
+    assert_plot(&files[1], 1400, 1200);
+}
+
+#[test]
 fn footer_changes_only_the_bottom_strip_it_is_printed_in() {
     let road = arc_road();
-    let trace = synthetic_trace(&road, false);
+    let trace = synthetic_trace(&road, 25.0, false);
     let with = plot_run(&trace, &road, &out_dir("footer_with"), "a", ODBL).unwrap();
     let without = plot_run(&trace, &road, &out_dir("footer_without"), "a", "").unwrap();
     let (a, b) = (Png::read(&with[0]), Png::read(&without[0]));
@@ -236,7 +152,7 @@ fn footer_changes_only_the_bottom_strip_it_is_printed_in() {
 #[test]
 fn plot_run_skips_non_finite_tail_of_a_diverged_run() {
     let road = arc_road();
-    let mut trace = synthetic_trace(&road, true);
+    let mut trace = synthetic_trace(&road, 25.0, true);
     let n = trace.samples.len();
     for s in &mut trace.samples[n - 50..] {
         s.cte_trailer_axle_m = Some(f64::NAN);
@@ -377,7 +293,7 @@ fn unwritable_paths_give_errors_naming_the_path() {
     );
 
     let road = arc_road();
-    let trace = synthetic_trace(&road, false);
+    let trace = synthetic_trace(&road, 25.0, false);
     let err = plot_run(&trace, &road, &file, "x", "").unwrap_err();
     assert!(matches!(err, ReportError::CreateDir { .. }), "{err}");
     assert!(

@@ -138,16 +138,16 @@ pub fn plot_tracking_point_study(
 ) -> Result<(), ReportError> {
     let all: Vec<&StudyPoint> = series.iter().flat_map(|s| &s.points).collect();
     let xs = finite_range(all.iter().map(|p| p.behind_steer_axle_m));
-    let ys = finite_range(all.iter().flat_map(|p| [p.rms_cte_m, p.max_cte_m]));
-    let (Some(xs), Some(ys)) = (xs, ys) else {
+    let (Some(xs), Some(_)) = (
+        xs,
+        finite_range(all.iter().flat_map(|p| [p.rms_cte_m, p.max_cte_m])),
+    ) else {
         return Err(ReportError::NothingToPlot {
             path: path.to_path_buf(),
             what: "the tracking-point study has no finite points".into(),
         });
     };
     let x_range = padded(xs, 0.05);
-    // Both panels share one y scale so RMS and peak read against each other.
-    let y_range = 0.0..(ys.1.max(0.0) * 1.12).max(1e-3);
     render(path, (FIG_W, FIG_H), footer, |area| {
         let area = area.titled(
             "Tracking-point study: cross-track error vs tracked point (paper Fig. 7)",
@@ -173,12 +173,14 @@ pub fn plot_tracking_point_study(
                     Line::solid(&s.label, PALETTE[i % PALETTE.len()], pts).with_markers()
                 })
                 .collect();
+            // Errors are magnitudes: the axis starts at zero so ratios between points read true.
+            let top = y_range_of(&lines, &[0.0]).end;
             let panel_spec = Panel {
                 title,
                 x_desc: "tracked point behind the steer axle (m)",
                 y_desc: "cross-track error (m)",
                 x_range: x_range.clone(),
-                y_range: y_range.clone(),
+                y_range: 0.0..top,
             };
             draw_panel(panel, &panel_spec, &lines, &[], &[])?;
         }
@@ -369,29 +371,32 @@ fn draw_panel(
     hrefs: &[(f64, &str)],
     vmarks: &[VMark],
 ) -> DrawResult {
+    // Headroom at the top for the legend box, so it never hides a curve.
+    let (_, h) = area.dim_in_pixel();
+    let plot_h = h
+        .saturating_sub(2 * MARGIN_PX + X_LABEL_AREA_PX + PANEL_TITLE_PX + 10)
+        .max(1) as f64;
+    let legend_px = (lines.len() as u32 * (TICK_PX + 8) + 24) as f64;
+    let free = (1.0 - legend_px / plot_h).max(0.5);
+    let (y0, y1) = (
+        spec.y_range.start,
+        spec.y_range.start + (spec.y_range.end - spec.y_range.start) / free,
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(spec.title, (FONT, PANEL_TITLE_PX))
         .margin(MARGIN_PX)
         .x_label_area_size(X_LABEL_AREA_PX)
         .y_label_area_size(Y_LABEL_AREA_PX)
-        .build_cartesian_2d(spec.x_range.clone(), spec.y_range.clone())?;
-    chart
-        .configure_mesh()
-        .x_desc(spec.x_desc)
-        .y_desc(spec.y_desc)
-        .axis_desc_style((FONT, AXIS_PX))
-        .label_style((FONT, TICK_PX))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    let (y0, y1) = (spec.y_range.start, spec.y_range.end);
+        .build_cartesian_2d(spec.x_range.clone(), y0..y1)?;
+    draw_mesh(&mut chart, Some(spec.x_desc), spec.y_desc)?;
     for m in vmarks {
         let style = m.colour.mix(0.45).stroke_width(1);
         chart.draw_series(LineSeries::new([(m.x, y0), (m.x, y1)], style))?;
         if let Some(label) = &m.label {
             let text = TextStyle::from((FONT, SMALL_PX).into_font())
                 .color(&m.colour)
-                .pos(Pos::new(HPos::Center, VPos::Top));
-            chart.draw_series(std::iter::once(Text::new(label.clone(), (m.x, y1), text)))?;
+                .pos(Pos::new(HPos::Center, VPos::Bottom));
+            chart.draw_series(std::iter::once(Text::new(label.clone(), (m.x, y0), text)))?;
         }
     }
     let (x0, x1) = (spec.x_range.start, spec.x_range.end);
@@ -439,10 +444,51 @@ fn draw_panel(
     draw_legend(&mut chart)
 }
 
-/// Legend box in the upper right, half-transparent so curves under it stay visible.
-fn draw_legend<'b: 'a, 'a>(
-    chart: &mut ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Grid, tick labels (decimals from the axis span) and axis titles; `x_desc = None` hides the
+/// x ticks (bar charts label their groups themselves).
+fn draw_mesh<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    x_desc: Option<&str>,
+    y_desc: &str,
 ) -> DrawResult {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let x_fmt = |v: &f64| tick_label(*v, &xr);
+    let y_fmt = |v: &f64| tick_label(*v, &yr);
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(y_desc)
+        .y_label_formatter(&y_fmt)
+        .x_label_formatter(&x_fmt)
+        .axis_desc_style((FONT, AXIS_PX))
+        .label_style((FONT, TICK_PX))
+        .light_line_style(RGBColor(235, 235, 235));
+    match x_desc {
+        Some(d) => mesh.x_desc(d),
+        None => mesh.disable_x_mesh().x_labels(0),
+    };
+    mesh.draw()?;
+    Ok(())
+}
+
+/// A tick label with as many decimals as a tenth of the axis span needs, and no "-0".
+fn tick_label(v: f64, range: &Range<f64>) -> String {
+    let step = ((range.end - range.start).abs() / 10.0).max(f64::MIN_POSITIVE);
+    let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
+/// Legend box in the upper right, half-transparent so curves under it stay visible.
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> DrawResult {
     chart
         .configure_series_labels()
         .label_font((FONT, TICK_PX))
@@ -489,14 +535,7 @@ fn draw_birds_eye(area: &Area, trace: &Trace, road: &Road, marks: &[StationMark]
         .x_label_area_size(X_LABEL_AREA_PX)
         .y_label_area_size(Y_LABEL_AREA_PX)
         .build_cartesian_2d(xr, yr)?;
-    chart
-        .configure_mesh()
-        .x_desc("x east (m)")
-        .y_desc("y north (m)")
-        .axis_desc_style((FONT, AXIS_PX))
-        .label_style((FONT, TICK_PX))
-        .light_line_style(RGBColor(238, 238, 238))
-        .draw()?;
+    draw_mesh(&mut chart, Some("x east (m)"), "y north (m)")?;
 
     let tracked_colour = PALETTE[0];
     let trailer_colour = PALETTE[1];
@@ -605,7 +644,10 @@ fn draw_time_panels(area: &Area, trace: &Trace, marks: &[StationMark]) -> DrawRe
             series(&|s| Some(s.target_speed_mps * MPS_TO_KMH)),
         ),
     ];
-    let speed_y = y_range_of(&speed, &[0.0]);
+    let speed_y = y_range_of(&speed, &[]);
+    // At least 10 km/h of axis, so a constant speed does not magnify noise.
+    let mid = (speed_y.start + speed_y.end) / 2.0;
+    let speed_y = (speed_y.start.min(mid - 5.0))..(speed_y.end.max(mid + 5.0));
     let spec = Panel {
         title: "speed",
         x_desc: "time (s)",
@@ -712,24 +754,36 @@ fn render_bars(
         .max()
         .unwrap_or(1)
         .max(1);
-    let group_label_lines = 3;
     render(path, (FIG_W, FIG_H), footer, |area| {
         let area = area.titled(title, (FONT, TITLE_PX))?;
-        let x_label_area = X_LABEL_AREA_PX + group_label_lines * (TICK_PX + 4);
+        let tick_style = TextStyle::from((FONT, TICK_PX).into_font())
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        // Group labels wrap to their slot; the label area grows with the longest.
+        let slot_px = area
+            .dim_in_pixel()
+            .0
+            .saturating_sub(2 * MARGIN_PX + Y_LABEL_AREA_PX)
+            / groups.len().max(1) as u32;
+        let group_lines = groups
+            .iter()
+            .map(|g| {
+                wrap_text(
+                    &area,
+                    &g.label,
+                    &tick_style,
+                    slot_px.saturating_sub(8).max(1),
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let max_lines = group_lines.iter().map(Vec::len).max().unwrap_or(1) as u32;
+        let x_label_area = 20 + max_lines * (TICK_PX + 4);
         let mut chart = ChartBuilder::on(&area)
             .margin(MARGIN_PX)
             .x_label_area_size(x_label_area)
             .y_label_area_size(Y_LABEL_AREA_PX)
             .build_cartesian_2d(0.0..groups.len() as f64, y_range.clone())?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(0)
-            .y_desc(y_label)
-            .axis_desc_style((FONT, AXIS_PX))
-            .label_style((FONT, TICK_PX))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        draw_mesh(&mut chart, None, y_label)?;
         let bar_w = 0.8 / max_bars as f64;
         let value_style = TextStyle::from((FONT, SMALL_PX).into_font())
             .color(&BLACK)
@@ -769,16 +823,11 @@ fn render_bars(
                 });
         }
         draw_legend(&mut chart)?;
-        // Group labels under the axis, wrapped to the group's width.
-        let tick_style = TextStyle::from((FONT, TICK_PX).into_font())
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Top));
         let base = area.get_base_pixel();
-        for (gi, g) in groups.iter().enumerate() {
+        for (gi, lines) in group_lines.iter().enumerate() {
             let (l, y) = chart.backend_coord(&(gi as f64, y_range.start));
             let (r, _) = chart.backend_coord(&(gi as f64 + 1.0, y_range.start));
-            let lines = wrap_text(&area, &g.label, &tick_style, (r - l).max(1) as u32)?;
-            for (li, line) in lines.iter().take(group_label_lines as usize).enumerate() {
+            for (li, line) in lines.iter().enumerate() {
                 let pos = (
                     (l + r) / 2 - base.0,
                     y - base.1 + 8 + li as i32 * (TICK_PX as i32 + 4),
