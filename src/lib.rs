@@ -4,6 +4,7 @@
 //! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
 
 pub mod control;
+pub mod metrics;
 pub mod report;
 pub mod road;
 pub mod sim;
