@@ -147,6 +147,21 @@ fn footer_changes_only_the_bottom_strip_it_is_printed_in() {
     let h = a.height;
     assert!(a.dark_pixels_in_rows(h - 22, h) > 300);
     assert!(b.dark_pixels_in_rows(h - 22, h) < a.dark_pixels_in_rows(h - 22, h) / 4);
+
+    // A footer wider than the image wraps onto more lines instead of being cut off.
+    let long = format!("{ODBL} {ODBL}");
+    let path = out_dir("footer_long").join("bars.png");
+    let groups = [BarGroup {
+        label: "g".into(),
+        bars: vec![("a".into(), 1.0)],
+    }];
+    plot_bars(&groups, "t", "y", &path, &long).unwrap();
+    let c = Png::read(&path);
+    assert!(
+        c.dark_pixels_in_rows(h - 42, h - 22) > 300,
+        "second footer line missing"
+    );
+    assert!(c.dark_pixels_in_rows(h - 22, h) > 300);
 }
 
 #[test]
