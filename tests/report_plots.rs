@@ -307,6 +307,14 @@ fn unwritable_paths_give_errors_naming_the_path() {
         "{err}"
     );
 
+    let jpg = dir.join("plot.jpg");
+    let err = plot_bars(&groups, "t", "y", &jpg, "").unwrap_err();
+    assert!(
+        err.to_string().contains("plot.jpg") && err.to_string().contains(".png"),
+        "{err}"
+    );
+    assert!(!jpg.exists());
+
     let road = arc_road();
     let trace = synthetic_trace(&road, 25.0, false);
     let err = plot_run(&trace, &road, &file, "x", "").unwrap_err();

@@ -4,6 +4,7 @@
 //! Text uses DejaVu Sans embedded in the binary (assets/fonts, Bitstream Vera licence), so
 //! plots render the same on a clean CI machine with no system fonts or fontconfig.
 //! Every plot carries a caller-given footer line (data attribution, "synthetic" labels).
+//! File names must end in `.png`; errors name the file.
 
 use std::error::Error;
 use std::ops::Range;
@@ -248,6 +249,16 @@ fn render(
     footer: &str,
     draw: impl FnOnce(&Area) -> DrawResult,
 ) -> Result<(), ReportError> {
+    // The encoder picks the format from the extension; only PNG is promised to callers.
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(ReportError::Plot {
+            path: path.to_path_buf(),
+            message: "the file name must end in .png".into(),
+        });
+    }
     ensure_font()?;
     let to_err = |e: Box<dyn Error>| ReportError::Plot {
         path: path.to_path_buf(),
@@ -274,7 +285,10 @@ fn draw_footer<'a>(root: &Area<'a>, footer: &str) -> Result<Area<'a>, Box<dyn Er
     let strip_px = lines.len() as u32 * FOOTER_LINE_PX + 10;
     let (body, strip) = root.split_vertically(h.saturating_sub(strip_px));
     strip.draw(&PathElement::new(
-        vec![(MARGIN_PX as i32, 2), ((w - MARGIN_PX) as i32, 2)],
+        vec![
+            (MARGIN_PX as i32, 2),
+            (w.saturating_sub(MARGIN_PX) as i32, 2),
+        ],
         RGBColor(200, 200, 200),
     ))?;
     for (i, line) in lines.iter().enumerate() {
