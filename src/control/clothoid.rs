@@ -1,0 +1,172 @@
+//! Clothoid arcs from the tracking point: κ(σ) = κ0 + c·σ, integrated with Gauss–Legendre
+//! (generalised Fresnel integrals, controller.md §1), and the R1 solve of (c, S) that lands on
+//! a lookahead point (§3.1).
+
+use nalgebra::{Point2, Vector2};
+
+/// 10-point Gauss–Legendre abscissae on [−1, 1] (positive half) and weights.
+const GL10_X: [f64; 5] = [
+    0.148_874_338_981_631_2,
+    0.433_395_394_129_247_2,
+    0.679_409_568_299_024_4,
+    0.865_063_366_688_984_5,
+    0.973_906_528_517_171_7,
+];
+const GL10_W: [f64; 5] = [
+    0.295_524_224_714_752_9,
+    0.269_266_719_309_996_4,
+    0.219_086_362_515_982_0,
+    0.149_451_349_150_580_6,
+    0.066_671_344_308_688_1,
+];
+/// 3-point Gauss–Legendre for the short (≤ 0.25 m) sampling intervals.
+const GL3_X: [f64; 3] = [-0.774_596_669_241_483_4, 0.0, 0.774_596_669_241_483_4];
+const GL3_W: [f64; 3] = [5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0];
+
+/// A clothoid starting at the origin of the tracking-point frame, heading along +x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clothoid {
+    /// Start curvature κ0, 1/m.
+    pub kappa0_1pm: f64,
+    /// Sharpness c = dκ/dσ, 1/m².
+    pub sharpness_1pm2: f64,
+    /// Arc length S, m.
+    pub length_m: f64,
+}
+
+/// End point and its partial derivatives with respect to c (∂/∂S is the end tangent).
+struct EndPoint {
+    p: Vector2<f64>,
+    dp_dc: Vector2<f64>,
+}
+
+impl Clothoid {
+    /// Heading θ(σ) relative to the start heading.
+    pub fn theta(&self, sigma_m: f64) -> f64 {
+        self.kappa0_1pm * sigma_m + 0.5 * self.sharpness_1pm2 * sigma_m * sigma_m
+    }
+
+    pub fn curvature_at(&self, sigma_m: f64) -> f64 {
+        self.kappa0_1pm + self.sharpness_1pm2 * sigma_m
+    }
+
+    /// End position in the start frame.
+    pub fn end_point(&self) -> Point2<f64> {
+        Point2::from(self.end_with_jacobian().p)
+    }
+
+    /// Composite 10-point Gauss–Legendre over [0, S]; one panel per 4 rad of |θ'|·S keeps the
+    /// error far below 1e−9 m for highway plans (|θ| < 1 rad, S ≤ 20 m).
+    fn end_with_jacobian(&self) -> EndPoint {
+        let s = self.length_m;
+        let max_rate = self.kappa0_1pm.abs().max(self.curvature_at(s).abs());
+        let panels = 1 + (max_rate * s / 4.0) as usize;
+        let h = s / panels as f64;
+        let mut p = Vector2::zeros();
+        let mut dp_dc = Vector2::zeros();
+        for k in 0..panels {
+            let mid = h * (k as f64 + 0.5);
+            for (&x, &w) in GL10_X.iter().zip(GL10_W.iter()) {
+                for sigma in [mid - 0.5 * h * x, mid + 0.5 * h * x] {
+                    let (sn, cs) = self.theta(sigma).sin_cos();
+                    let wh = 0.5 * h * w;
+                    let q = 0.5 * sigma * sigma * wh;
+                    p += Vector2::new(cs * wh, sn * wh);
+                    dp_dc += Vector2::new(-sn * q, cs * q);
+                }
+            }
+        }
+        EndPoint { p, dp_dc }
+    }
+
+    /// Sample positions every `step_m` from σ = 0 (the last point exactly at S) into `out`,
+    /// mapped by `world_from_local` (origin, heading). Reuses `out`'s allocation.
+    pub fn sample_into(
+        &self,
+        step_m: f64,
+        origin: Point2<f64>,
+        heading_rad: f64,
+        out: &mut Vec<Point2<f64>>,
+    ) {
+        out.clear();
+        let (sh, ch) = heading_rad.sin_cos();
+        let to_world =
+            |v: Vector2<f64>| origin + Vector2::new(ch * v.x - sh * v.y, sh * v.x + ch * v.y);
+        let mut local = Vector2::zeros();
+        out.push(origin);
+        let mut a = 0.0;
+        while a < self.length_m - 1e-9 {
+            let b = (a + step_m).min(self.length_m);
+            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+            for (&x, &w) in GL3_X.iter().zip(GL3_W.iter()) {
+                let (sn, cs) = self.theta(mid + half * x).sin_cos();
+                local += Vector2::new(cs, sn) * (w * half);
+            }
+            out.push(to_world(local));
+            a = b;
+        }
+    }
+}
+
+/// Result of [`solve_r1`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClothoidSolution {
+    pub clothoid: Clothoid,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// End-point error reached, m.
+    pub residual_m: f64,
+    /// Residual below the tolerance within the iteration budget.
+    pub converged: bool,
+}
+
+/// Stop tolerance on the end-point error (§3.1).
+pub const R1_TOLERANCE_M: f64 = 1e-6;
+/// Iteration budget (§3.1).
+pub const R1_MAX_ITERATIONS: usize = 10;
+
+/// R1: with κ0 fixed, find sharpness c and length S so the clothoid ends at `target`
+/// (tracking-point frame). Newton on (c, S) with the analytic Jacobian, started from the
+/// small-angle cubic. Returns `None` when the target is not ahead (x ≤ 0).
+pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution> {
+    let (xl, yl) = (target.x, target.y);
+    if !(xl > 0.0 && xl.is_finite() && yl.is_finite() && kappa0_1pm.is_finite()) {
+        return None;
+    }
+    let mut cl = Clothoid {
+        kappa0_1pm,
+        sharpness_1pm2: 6.0 * (yl - 0.5 * kappa0_1pm * xl * xl) / (xl * xl * xl),
+        length_m: (xl * xl + yl * yl).sqrt(),
+    };
+    let mut iterations = 0;
+    loop {
+        let e = cl.end_with_jacobian();
+        let f = e.p - target.coords;
+        let residual_m = f.norm();
+        if residual_m < R1_TOLERANCE_M || iterations == R1_MAX_ITERATIONS {
+            return Some(ClothoidSolution {
+                clothoid: cl,
+                iterations,
+                residual_m,
+                converged: residual_m < R1_TOLERANCE_M,
+            });
+        }
+        let (st, ct) = cl.theta(cl.length_m).sin_cos();
+        // J = [∂p/∂c, ∂p/∂S]; solve J·d = −f by Cramer's rule.
+        let det = e.dp_dc.x * st - ct * e.dp_dc.y;
+        if det.abs() < 1e-300 || !det.is_finite() {
+            return Some(ClothoidSolution {
+                clothoid: cl,
+                iterations,
+                residual_m,
+                converged: false,
+            });
+        }
+        let dc = (-f.x * st + ct * f.y) / det;
+        let ds = (-e.dp_dc.x * f.y + e.dp_dc.y * f.x) / det;
+        cl.sharpness_1pm2 += dc;
+        // Keep S positive and no shorter than half the chord: Newton can overshoot far from the root.
+        cl.length_m = (cl.length_m + ds).max(0.5 * (xl * xl + yl * yl).sqrt());
+        iterations += 1;
+    }
+}

@@ -1,0 +1,610 @@
+//! The clothoid adaptive-lookahead controller (controller.md §2–§9, R1 reconstruction), with
+//! every enhancement switchable for ablations.
+
+use std::sync::Arc;
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    CONTROL_PERIOD_S, ClassificationConfig, Clothoid, ControlError, ControlGeometry,
+    ControllerInternals, CurvatureMapConfig, CurvatureToSteer, DiscreteFrechet, KinematicMap,
+    LateralController, LeadFilter, Localiser, LookaheadRateControl, Observation, RateControlConfig,
+    RejectReason, Rejection, SegmentClassifier, SteerLimits, SteerSaturation, TrackingPoint,
+    UndersteerMap, invalid, non_negative, path_pose, positive, solve_r1, to_local,
+};
+use crate::road::wrap_angle;
+
+/// Where the plan's start curvature κ0 comes from (§3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kappa0Source {
+    /// The previous commanded curvature (f_P⁻¹(δ_meas) on the first step): κ_{k+1} = κ_k + c·v·τ_p,
+    /// the curvature-rate law of §3.3. Default [ENG]: taking κ0 from δ_meas and then lead-filtering
+    /// δ closes a positive loop around the steer actuator, unstable for actuator lag < τ_z − τ_p.
+    #[default]
+    Commanded,
+    /// f_P⁻¹(v, δ_meas) through the curvature map (§3.1 first option).
+    MeasuredSteer,
+    /// r/v above 2 m/s, f_P⁻¹(v, δ_meas) below (§3.1 second option).
+    YawRate,
+}
+
+/// §3.4 fallback lookahead, used when classification is off: clamp(offset + gain·v, min, max).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FallbackLookahead {
+    /// 4 m (§3.4 [ENG]).
+    pub offset_m: f64,
+    /// 0.35 s (§3.4 [ENG]).
+    pub gain_s: f64,
+    /// 6 m (§3.4 [ENG]).
+    pub min_m: f64,
+    /// 13 m (§3.4 [ENG]).
+    pub max_m: f64,
+}
+
+impl Default for FallbackLookahead {
+    fn default() -> Self {
+        Self {
+            offset_m: 4.0,
+            gain_s: 0.35,
+            min_m: 6.0,
+            max_m: 13.0,
+        }
+    }
+}
+
+impl FallbackLookahead {
+    pub fn lookahead_m(&self, speed_mps: f64) -> f64 {
+        (self.offset_m + self.gain_s * speed_mps.abs()).clamp(self.min_m, self.max_m)
+    }
+}
+
+/// Candidate lookaheads around L_d (§2 step 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CandidateConfig {
+    /// Offsets added to L_d, m; {−0.5, −0.25, 0, 0.25, 0.5} (§2 [ENG]).
+    pub offsets_m: Vec<f64>,
+}
+
+impl Default for CandidateConfig {
+    fn default() -> Self {
+        Self {
+            offsets_m: vec![-0.5, -0.25, 0.0, 0.25, 0.5],
+        }
+    }
+}
+
+/// Tangential check (§6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TangentialCheckConfig {
+    pub enabled: bool,
+    /// θ_tol, 3° = 0.052 rad (§6 [ENG]).
+    pub tolerance_rad: f64,
+}
+
+impl Default for TangentialCheckConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            tolerance_rad: 0.052,
+        }
+    }
+}
+
+/// Fréchet criterion (§6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrechetConfig {
+    pub enabled: bool,
+    /// Resampling step Δ of both curves, 0.25 m (§6 [ENG]).
+    pub step_m: f64,
+    /// ε_F: reject when δ_dF − |e| exceeds it, 0.10 m (§6 [ENG]).
+    pub max_excess_m: f64,
+}
+
+impl Default for FrechetConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            step_m: 0.25,
+            max_excess_m: 0.10,
+        }
+    }
+}
+
+/// Candidate ranking J = w_F·E_F + w_θ·Δθ + w_L·|L_i − L_prev| (§6 [ENG]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RankingWeights {
+    /// w_F, 1 per m.
+    pub frechet_per_m: f64,
+    /// w_θ, 1 per rad.
+    pub tangent_per_rad: f64,
+    /// w_L, 0.05 per m.
+    pub lookahead_per_m: f64,
+}
+
+impl Default for RankingWeights {
+    fn default() -> Self {
+        Self {
+            frechet_per_m: 1.0,
+            tangent_per_rad: 1.0,
+            lookahead_per_m: 0.05,
+        }
+    }
+}
+
+/// Lead filter on δ (§8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LeadConfig {
+    pub enabled: bool,
+    /// τ_z, 0.20 s (§8 [ENG]).
+    pub tau_zero_s: f64,
+    /// τ_p, 0.05 s (§8 [ENG]).
+    pub tau_pole_s: f64,
+    /// K, 1 (§8 [ENG]).
+    pub gain: f64,
+}
+
+impl Default for LeadConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            tau_zero_s: 0.20,
+            tau_pole_s: 0.05,
+            gain: 1.0,
+        }
+    }
+}
+
+/// Bounds on the plan itself (§9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClothoidLimits {
+    /// j_max in |c| ≤ j_max/v³, 5 m/s³ (§9 [ENG]).
+    pub jerk_max_mps3: f64,
+    /// a_y,max in |κ0 + c·S| ≤ a_y,max/v², 0.5 g (§9, the paper's envelope [PUB]).
+    pub lat_accel_max_mps2: f64,
+}
+
+impl Default for ClothoidLimits {
+    fn default() -> Self {
+        Self {
+            jerk_max_mps3: 5.0,
+            lat_accel_max_mps2: 0.5 * 9.80665,
+        }
+    }
+}
+
+/// Clothoid controller configuration; omitted fields take the controller.md §10 defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClothoidConfig {
+    /// Tracked point, steer-axle centre [PUB].
+    pub tracking_point: TrackingPoint,
+    /// f_P(v, κ); kinematic by default, `lut` for the paper's empirical tables [PUB].
+    pub curvature_map: CurvatureMapConfig,
+    pub kappa0_source: Kappa0Source,
+    /// Preview τ_p in κ_cmd = κ0 + c·v·τ_p, 0.01 s = T_s (§3.3 [ENG]).
+    pub preview_s: f64,
+    pub fallback_lookahead: FallbackLookahead,
+    pub candidates: CandidateConfig,
+    pub tangential_check: TangentialCheckConfig,
+    pub frechet: FrechetConfig,
+    pub ranking: RankingWeights,
+    pub classification: ClassificationConfig,
+    /// Acts on the class ranges, so it needs `classification.enabled`.
+    pub rate_control: RateControlConfig,
+    pub lead: LeadConfig,
+    pub limits: SteerLimits,
+    pub clothoid_limits: ClothoidLimits,
+}
+
+impl Default for ClothoidConfig {
+    fn default() -> Self {
+        Self {
+            tracking_point: TrackingPoint::SteerAxle,
+            curvature_map: CurvatureMapConfig::Kinematic,
+            kappa0_source: Kappa0Source::Commanded,
+            preview_s: CONTROL_PERIOD_S,
+            fallback_lookahead: FallbackLookahead::default(),
+            candidates: CandidateConfig::default(),
+            tangential_check: TangentialCheckConfig::default(),
+            frechet: FrechetConfig::default(),
+            ranking: RankingWeights::default(),
+            classification: ClassificationConfig::default(),
+            rate_control: RateControlConfig::default(),
+            lead: LeadConfig::default(),
+            limits: SteerLimits::default(),
+            clothoid_limits: ClothoidLimits::default(),
+        }
+    }
+}
+
+impl ClothoidConfig {
+    /// The base controller: no classification, checks, rate control or lead (ablation "all off").
+    pub fn base() -> Self {
+        let mut c = Self::default();
+        c.candidates.offsets_m = vec![0.0];
+        c.tangential_check.enabled = false;
+        c.frechet.enabled = false;
+        c.classification.enabled = false;
+        c.rate_control.enabled = false;
+        c.lead.enabled = false;
+        c
+    }
+
+    pub fn validate(&self) -> Result<(), ControlError> {
+        positive("preview_s", self.preview_s)?;
+        let fb = &self.fallback_lookahead;
+        positive("fallback_lookahead.min_m", fb.min_m)?;
+        if !(fb.max_m.is_finite() && fb.max_m >= fb.min_m) {
+            return Err(invalid(
+                "fallback_lookahead.max_m",
+                format!("empty range [{}, {}] m", fb.min_m, fb.max_m),
+            ));
+        }
+        non_negative("fallback_lookahead.gain_s", fb.gain_s)?;
+        if !fb.offset_m.is_finite() {
+            return Err(invalid("fallback_lookahead.offset_m", "must be finite"));
+        }
+        if self.candidates.offsets_m.is_empty() {
+            return Err(invalid("candidates.offsets_m", "needs at least one offset"));
+        }
+        if let Some(o) = self
+            .candidates
+            .offsets_m
+            .iter()
+            .find(|o| !o.is_finite() || o.abs() > 5.0)
+        {
+            return Err(invalid(
+                "candidates.offsets_m",
+                format!("offset {o} m is not within ±5 m"),
+            ));
+        }
+        positive(
+            "tangential_check.tolerance_rad",
+            self.tangential_check.tolerance_rad,
+        )?;
+        positive("frechet.step_m", self.frechet.step_m)?;
+        positive("frechet.max_excess_m", self.frechet.max_excess_m)?;
+        non_negative("ranking.frechet_per_m", self.ranking.frechet_per_m)?;
+        non_negative("ranking.tangent_per_rad", self.ranking.tangent_per_rad)?;
+        non_negative("ranking.lookahead_per_m", self.ranking.lookahead_per_m)?;
+        self.classification.validate("classification")?;
+        self.rate_control.validate("rate_control")?;
+        positive("lead.tau_zero_s", self.lead.tau_zero_s)?;
+        positive("lead.tau_pole_s", self.lead.tau_pole_s)?;
+        positive("lead.gain", self.lead.gain)?;
+        if self.lead.tau_zero_s <= self.lead.tau_pole_s {
+            return Err(invalid(
+                "lead.tau_zero_s",
+                "a lead filter needs tau_zero_s > tau_pole_s",
+            ));
+        }
+        self.limits.validate("limits")?;
+        positive(
+            "clothoid_limits.jerk_max_mps3",
+            self.clothoid_limits.jerk_max_mps3,
+        )?;
+        positive(
+            "clothoid_limits.lat_accel_max_mps2",
+            self.clothoid_limits.lat_accel_max_mps2,
+        )
+    }
+}
+
+/// One evaluated candidate.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    lookahead_m: f64,
+    clothoid: Clothoid,
+    target_world: [f64; 2],
+    cost: f64,
+}
+
+/// The clothoid controller's state and reusable buffers.
+pub struct ClothoidController {
+    cfg: ClothoidConfig,
+    map: Arc<dyn CurvatureToSteer>,
+    wheelbase_m: f64,
+    localiser: Localiser,
+    classifier: SegmentClassifier,
+    rate: LookaheadRateControl,
+    lead: LeadFilter,
+    saturation: SteerSaturation,
+    frechet: DiscreteFrechet,
+    kappa_state_1pm: Option<f64>,
+    prev_lookahead_m: Option<f64>,
+    path_buf: Vec<Point2<f64>>,
+    cand_path: Vec<Point2<f64>>,
+    plan_buf: Vec<Point2<f64>>,
+    internals: ControllerInternals,
+}
+
+impl ClothoidController {
+    pub fn new(
+        cfg: ClothoidConfig,
+        geom: &ControlGeometry,
+        lut: Option<Arc<dyn CurvatureToSteer>>,
+    ) -> Result<Self, ControlError> {
+        cfg.validate()?;
+        geom.point_behind_steer_axle_m(&cfg.tracking_point)?;
+        positive("geometry.wheelbase_m", geom.wheelbase_m)?;
+        let map: Arc<dyn CurvatureToSteer> = match cfg.curvature_map {
+            CurvatureMapConfig::Kinematic => Arc::new(KinematicMap::new(geom)),
+            CurvatureMapConfig::Understeer {
+                understeer_gradient_s2,
+            } => Arc::new(UndersteerMap::new(geom, understeer_gradient_s2)?),
+            CurvatureMapConfig::Lut => lut.ok_or_else(|| {
+                invalid(
+                    "curvature_map",
+                    "`lut` requested but no LUT was supplied to build()",
+                )
+            })?,
+        };
+        Ok(Self {
+            map,
+            wheelbase_m: geom.wheelbase_m,
+            localiser: Localiser::new(),
+            classifier: SegmentClassifier::new(cfg.classification),
+            rate: LookaheadRateControl::new(cfg.rate_control, cfg.classification.ranges),
+            lead: LeadFilter::new(
+                cfg.lead.gain,
+                cfg.lead.tau_zero_s,
+                cfg.lead.tau_pole_s,
+                CONTROL_PERIOD_S,
+            ),
+            saturation: SteerSaturation::new(cfg.limits),
+            frechet: DiscreteFrechet::default(),
+            kappa_state_1pm: None,
+            prev_lookahead_m: None,
+            path_buf: Vec::with_capacity(128),
+            cand_path: Vec::with_capacity(128),
+            plan_buf: Vec::with_capacity(128),
+            internals: ControllerInternals::default(),
+            cfg,
+        })
+    }
+
+    /// Lookahead L_d and the range candidates are clipped to (§4–5, or §3.4 without classes).
+    fn lookahead(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
+        let v = obs.speed_mps;
+        if !self.cfg.classification.enabled {
+            let fb = &self.cfg.fallback_lookahead;
+            self.internals.segment_class = None;
+            return (fb.lookahead_m(v), (fb.min_m, fb.max_m));
+        }
+        let class = self.classifier.update(obs.road, s_c, v, CONTROL_PERIOD_S);
+        self.internals.segment_class = Some(class);
+        let ranges = &self.cfg.classification.ranges;
+        if !self.cfg.rate_control.enabled {
+            return (ranges.mid(class), ranges.range(class));
+        }
+        let next = self.classifier.next_class(obs.road, s_c, class);
+        let st = self.rate.step(class, next, cte_m, v, CONTROL_PERIOD_S);
+        (st.lookahead_m, st.range_m)
+    }
+
+    fn kappa0(&self, obs: &Observation) -> f64 {
+        let measured = || {
+            self.map.curvature_for(
+                &self.cfg.tracking_point,
+                obs.speed_mps,
+                obs.steer_measured_rad,
+            )
+        };
+        match self.cfg.kappa0_source {
+            Kappa0Source::Commanded => self.kappa_state_1pm.unwrap_or_else(measured),
+            Kappa0Source::MeasuredSteer => measured(),
+            Kappa0Source::YawRate if obs.speed_mps.abs() > 2.0 => {
+                obs.yaw_rate_radps / obs.speed_mps.abs()
+            }
+            Kappa0Source::YawRate => measured(),
+        }
+    }
+
+    /// Path samples every Δ from s_c up to the longest candidate.
+    fn sample_path(&mut self, road: &crate::road::Road, s_c: f64, longest_m: f64) {
+        let step = self.cfg.frechet.step_m;
+        self.path_buf.clear();
+        let n = (longest_m / step).floor() as usize;
+        for k in 0..=n {
+            self.path_buf.push(path_pose(road, s_c + k as f64 * step).0);
+        }
+    }
+
+    /// Solve, saturate and score one candidate; rejections go to the internals.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &mut self,
+        obs: &Observation,
+        s_c: f64,
+        lookahead_m: f64,
+        kappa0: f64,
+        sharpness_max: f64,
+        kappa_end_max: f64,
+        cte_m: f64,
+    ) -> Option<(Candidate, bool)> {
+        let psi = obs.heading_rad;
+        let (pl, th_path) = path_pose(obs.road, s_c + lookahead_m);
+        let local = Point2::from(to_local(pl - obs.position, psi));
+        let reject = |s: &mut Self, reason| {
+            s.internals.rejected.push(Rejection {
+                lookahead_m,
+                reason,
+            })
+        };
+        let Some(sol) = solve_r1(local, kappa0).filter(|s| s.converged) else {
+            reject(self, RejectReason::NoConvergence);
+            return None;
+        };
+        let mut cl = sol.clothoid;
+        let s_len = cl.length_m;
+        let c_lo = ((-kappa_end_max - kappa0) / s_len).max(-sharpness_max);
+        let c_hi = ((kappa_end_max - kappa0) / s_len).min(sharpness_max);
+        cl.sharpness_1pm2 = if c_lo <= c_hi {
+            cl.sharpness_1pm2.clamp(c_lo, c_hi)
+        } else {
+            0.0
+        };
+        let mut survives = true;
+        let mut cost = self.cfg.ranking.lookahead_per_m
+            * (lookahead_m - self.prev_lookahead_m.unwrap_or(lookahead_m)).abs();
+        if self.cfg.tangential_check.enabled {
+            let mismatch = wrap_angle(cl.theta(s_len) - (th_path - psi)).abs();
+            cost += self.cfg.ranking.tangent_per_rad * mismatch;
+            if mismatch > self.cfg.tangential_check.tolerance_rad {
+                reject(
+                    self,
+                    RejectReason::TangentMismatch {
+                        mismatch_rad: mismatch,
+                    },
+                );
+                survives = false;
+            }
+        }
+        if self.cfg.frechet.enabled {
+            let step = self.cfg.frechet.step_m;
+            let n = ((lookahead_m / step) - 1e-9).floor() as usize + 1;
+            self.cand_path.clear();
+            self.cand_path
+                .extend_from_slice(&self.path_buf[..n.min(self.path_buf.len())]);
+            self.cand_path.push(pl);
+            cl.sample_into(step, obs.position, psi, &mut self.plan_buf);
+            let excess = self.frechet.distance(&self.plan_buf, &self.cand_path) - cte_m.abs();
+            cost += self.cfg.ranking.frechet_per_m * excess.max(0.0);
+            if excess > self.cfg.frechet.max_excess_m {
+                reject(self, RejectReason::Frechet { excess_m: excess });
+                survives = false;
+            }
+        }
+        Some((
+            Candidate {
+                lookahead_m,
+                clothoid: cl,
+                target_world: [pl.x, pl.y],
+                cost,
+            },
+            survives,
+        ))
+    }
+}
+
+impl LateralController for ClothoidController {
+    fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
+        if !(obs.position.x.is_finite()
+            && obs.position.y.is_finite()
+            && obs.heading_rad.is_finite()
+            && obs.speed_mps.is_finite())
+        {
+            return Err(ControlError::BadObservation {
+                time_s: obs.time_s,
+                message: "non-finite pose or speed".into(),
+            });
+        }
+        let v = obs.speed_mps;
+        let pr = self
+            .localiser
+            .locate(obs.road, obs.position, obs.heading_rad);
+        let (s_c, cte_m) = (pr.s_m, -pr.lateral_m);
+        self.internals.rejected.clear();
+        let (l_d, clip) = self.lookahead(obs, s_c, cte_m);
+
+        let kappa0 = self.kappa0(obs);
+        let va = v.abs().max(0.1);
+        let sharpness_max = (self.cfg.limits.max_steer_rate_radps / (self.wheelbase_m * va))
+            .min(self.cfg.clothoid_limits.jerk_max_mps3 / (va * va * va));
+        let kappa_end_max = self.cfg.clothoid_limits.lat_accel_max_mps2 / (va * va);
+
+        let longest = self
+            .cfg
+            .candidates
+            .offsets_m
+            .iter()
+            .fold(0.0_f64, |m, o| m.max((l_d + o).clamp(clip.0, clip.1)));
+        if self.cfg.frechet.enabled {
+            self.sample_path(obs.road, s_c, longest);
+        }
+        let mut best: Option<Candidate> = None;
+        let mut best_any: Option<Candidate> = None;
+        let mut tried = [f64::NAN; 16];
+        for i in 0..self.cfg.candidates.offsets_m.len() {
+            let l_i = (l_d + self.cfg.candidates.offsets_m[i]).clamp(clip.0, clip.1);
+            // Offsets clipped onto the same value are one candidate.
+            if tried.iter().any(|t| (t - l_i).abs() < 1e-9) {
+                continue;
+            }
+            tried[i % tried.len()] = l_i;
+            let Some((cand, survives)) =
+                self.evaluate(obs, s_c, l_i, kappa0, sharpness_max, kappa_end_max, cte_m)
+            else {
+                continue;
+            };
+            if survives && best.is_none_or(|b| cand.cost < b.cost) {
+                best = Some(cand);
+            }
+            if best_any.is_none_or(|b| cand.cost < b.cost) {
+                best_any = Some(cand);
+            }
+        }
+        self.internals.no_survivor = best.is_none();
+        let chosen = best.or(best_any);
+
+        let sharpness = chosen.map_or(0.0, |c| c.clothoid.sharpness_1pm2);
+        let kappa_cmd =
+            (kappa0 + sharpness * v * self.cfg.preview_s).clamp(-kappa_end_max, kappa_end_max);
+        let point = self.cfg.tracking_point;
+        let lookup = self.map.steer_for(&point, v, kappa_cmd);
+        let delta = if self.cfg.lead.enabled {
+            self.lead.step(lookup.steer_rad, obs.steer_measured_rad)
+        } else {
+            lookup.steer_rad
+        };
+        let (out, steer_sat, rate_sat) =
+            self.saturation
+                .apply(delta, obs.steer_measured_rad, CONTROL_PERIOD_S);
+        // Anti-windup of the curvature-rate integrator: never hold more curvature than the angle limit gives.
+        let kappa_reach = self
+            .map
+            .curvature_for(&point, v, self.cfg.limits.max_steer_rad)
+            .abs();
+        self.kappa_state_1pm = Some(kappa_cmd.clamp(-kappa_reach, kappa_reach));
+
+        let it = &mut self.internals;
+        it.cte_m = Some(cte_m);
+        it.curvature_cmd_1pm = Some(kappa_cmd);
+        it.lut_saturated = lookup.saturated;
+        it.steer_saturated = steer_sat;
+        it.rate_saturated = rate_sat;
+        it.plan.clear();
+        match chosen {
+            Some(c) => {
+                self.prev_lookahead_m = Some(c.lookahead_m);
+                it.lookahead_m = Some(c.lookahead_m);
+                it.lookahead_point = Some(c.target_world);
+                c.clothoid
+                    .sample_into(1.0, obs.position, obs.heading_rad, &mut self.plan_buf);
+                it.plan.extend(self.plan_buf.iter().map(|p| [p.x, p.y]));
+            }
+            None => {
+                it.lookahead_m = Some(l_d);
+                it.lookahead_point = None;
+            }
+        }
+        Ok(out)
+    }
+
+    fn internals(&self) -> &ControllerInternals {
+        &self.internals
+    }
+
+    fn name(&self) -> &str {
+        "clothoid"
+    }
+}

@@ -1,0 +1,168 @@
+//! Curvature-to-steer maps f_P(v, κ) per tracking point (controller.md §7). The kinematic and
+//! understeer maps live here; the empirical LUT (src/lut) implements the same trait.
+
+use serde::{Deserialize, Serialize};
+
+use super::{ControlError, ControlGeometry, TrackingPoint, invalid};
+
+/// Result of a map lookup; `saturated` when the curvature is outside what the map covers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteerLookup {
+    pub steer_rad: f64,
+    pub saturated: bool,
+}
+
+/// Steady-state relation between road-wheel angle and the path curvature of a tracking point.
+pub trait CurvatureToSteer: Send + Sync {
+    fn steer_for(&self, point: &TrackingPoint, speed_mps: f64, curvature_1pm: f64) -> SteerLookup;
+    fn curvature_for(&self, point: &TrackingPoint, speed_mps: f64, steer_rad: f64) -> f64;
+}
+
+/// Which map the clothoid controller uses.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CurvatureMapConfig {
+    /// Low-speed kinematics (Ackermann, no slip) at the tracking point (§7.1 option 1).
+    #[default]
+    Kinematic,
+    /// Steady-state single track δ = δ_kin + K_us·v²·κ_rear (§7.1 option 2).
+    Understeer {
+        /// Understeer gradient K_us in s² (rad per (m/s²) of lateral acceleration); from the
+        /// vehicle model (no published value; ≥ 0).
+        understeer_gradient_s2: f64,
+    },
+    /// The empirical LUT passed to `ControllerConfig::build` (§7.1 option 3 [PUB]).
+    Lut,
+}
+
+/// Kinematic steady turning: every point of the tractor moves on a circle about the rear-axle
+/// centre line, R_P² = R_rear² + q with q = (distance from the rear axle)². For the trailer CG,
+/// q = c_h² − L_t² + (L_t − l_cg)² (hitch radius, then trailer-axle radius, then CG offset).
+#[derive(Debug, Clone)]
+pub struct KinematicMap {
+    wheelbase_m: f64,
+    hitch_ahead_of_rear_m: Option<f64>,
+    trailer: Option<(f64, f64)>,
+}
+
+impl KinematicMap {
+    pub fn new(geom: &ControlGeometry) -> Self {
+        Self {
+            wheelbase_m: geom.wheelbase_m,
+            hitch_ahead_of_rear_m: geom.hitch_behind_steer_axle_m.map(|h| geom.wheelbase_m - h),
+            trailer: geom
+                .trailer_axle_behind_hitch_m
+                .zip(geom.trailer_cg_behind_hitch_m),
+        }
+    }
+
+    /// q for a point (m²); unknown geometry falls back to the rear axle (q = 0).
+    fn offset_sq_m2(&self, point: &TrackingPoint) -> f64 {
+        let l = self.wheelbase_m;
+        match *point {
+            TrackingPoint::SteerAxle => l * l,
+            TrackingPoint::RearAxle => 0.0,
+            TrackingPoint::Centreline {
+                behind_steer_axle_m,
+            } => (l - behind_steer_axle_m).powi(2),
+            TrackingPoint::Hitch => self.hitch_ahead_of_rear_m.unwrap_or(0.0).powi(2),
+            TrackingPoint::TrailerCg => {
+                let ch = self.hitch_ahead_of_rear_m.unwrap_or(0.0);
+                let (lt, lcg) = self.trailer.unwrap_or((0.0, 0.0));
+                ch * ch - lt * lt + (lt - lcg).powi(2)
+            }
+        }
+    }
+
+    /// Rear-axle curvature giving point curvature κ_P; saturated when unreachable kinematically.
+    fn rear_curvature(&self, point: &TrackingPoint, kappa_p: f64) -> (f64, bool) {
+        let q = self.offset_sq_m2(point);
+        if kappa_p == 0.0 {
+            return (0.0, false);
+        }
+        let r2 = 1.0 / (kappa_p * kappa_p) - q;
+        // Below R_rear = 0.1 m the steer angle is ≈ 90°: treat as unreachable.
+        if r2 <= 0.01 {
+            return (kappa_p.signum() * 10.0, true);
+        }
+        (kappa_p.signum() / r2.sqrt(), false)
+    }
+
+    fn point_curvature(&self, point: &TrackingPoint, kappa_rear: f64) -> f64 {
+        if kappa_rear == 0.0 {
+            return 0.0;
+        }
+        let r2 = 1.0 / (kappa_rear * kappa_rear) + self.offset_sq_m2(point);
+        if r2 <= 0.0 {
+            return kappa_rear.signum() * 1e3;
+        }
+        kappa_rear.signum() / r2.sqrt()
+    }
+}
+
+impl CurvatureToSteer for KinematicMap {
+    fn steer_for(&self, point: &TrackingPoint, _speed_mps: f64, curvature_1pm: f64) -> SteerLookup {
+        let (kr, saturated) = self.rear_curvature(point, curvature_1pm);
+        SteerLookup {
+            steer_rad: (self.wheelbase_m * kr).atan(),
+            saturated,
+        }
+    }
+
+    fn curvature_for(&self, point: &TrackingPoint, _speed_mps: f64, steer_rad: f64) -> f64 {
+        self.point_curvature(point, steer_rad.tan() / self.wheelbase_m)
+    }
+}
+
+/// Kinematic map plus the steady-state understeer term K_us·v²·κ_rear (openpilot's slip factor form).
+#[derive(Debug, Clone)]
+pub struct UndersteerMap {
+    kinematic: KinematicMap,
+    understeer_gradient_s2: f64,
+}
+
+impl UndersteerMap {
+    pub fn new(geom: &ControlGeometry, understeer_gradient_s2: f64) -> Result<Self, ControlError> {
+        if !(understeer_gradient_s2.is_finite() && understeer_gradient_s2 >= 0.0) {
+            return Err(invalid(
+                "curvature_map.understeer_gradient_s2",
+                format!(
+                    "must be ≥ 0 (oversteer is not supported by this map), got {understeer_gradient_s2}"
+                ),
+            ));
+        }
+        Ok(Self {
+            kinematic: KinematicMap::new(geom),
+            understeer_gradient_s2,
+        })
+    }
+}
+
+impl CurvatureToSteer for UndersteerMap {
+    fn steer_for(&self, point: &TrackingPoint, speed_mps: f64, curvature_1pm: f64) -> SteerLookup {
+        let (kr, saturated) = self.kinematic.rear_curvature(point, curvature_1pm);
+        let steer_rad = (self.kinematic.wheelbase_m * kr).atan()
+            + self.understeer_gradient_s2 * speed_mps * speed_mps * kr;
+        SteerLookup {
+            steer_rad,
+            saturated,
+        }
+    }
+
+    fn curvature_for(&self, point: &TrackingPoint, speed_mps: f64, steer_rad: f64) -> f64 {
+        // Solve atan(L·k) + K·v²·k = δ for the rear-axle curvature k; g is monotone for K ≥ 0.
+        let l = self.kinematic.wheelbase_m;
+        let kv2 = self.understeer_gradient_s2 * speed_mps * speed_mps;
+        let mut k = steer_rad / (l + kv2);
+        for _ in 0..20 {
+            let g = (l * k).atan() + kv2 * k - steer_rad;
+            let dg = l / (1.0 + (l * k).powi(2)) + kv2;
+            let step = g / dg;
+            k -= step;
+            if step.abs() < 1e-14 {
+                break;
+            }
+        }
+        self.kinematic.point_curvature(point, k)
+    }
+}
