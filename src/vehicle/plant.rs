@@ -441,9 +441,8 @@ impl Plant {
 
         // Drive and brake distribution.
         let speed = self.forward_speed_mps();
-        let mut drive_fz = 0.0;
+        let mut driven_in_contact = 0.0;
         let mut drive_mu_fz = 0.0;
-        let mut total_fz = 0.0;
         let mut fz = vec![0.0; self.wheels.len()];
         for (i, w) in self.wheels.iter().enumerate() {
             let Some(c) = &contacts[i] else { continue };
@@ -458,9 +457,8 @@ impl Plant {
                 f += 10.0 * w.rate_n_per_m * (x - w.bump_travel_m);
             }
             fz[i] = f.max(0.0);
-            total_fz += fz[i];
             if w.driven {
-                drive_fz += fz[i];
+                driven_in_contact += 1.0;
                 drive_mu_fz += c.mu * fz[i];
             }
         }
@@ -471,6 +469,7 @@ impl Plant {
             drive_mu_fz,
         );
         let brake_n = self.brake_cmd_n;
+        let total_preload_n: f64 = self.wheels.iter().map(|w| w.preload_n).sum();
 
         // Tyre forces.
         let v_low = self.cfg.low_speed_mps;
@@ -486,8 +485,7 @@ impl Plant {
             w.prev_compression_m = contacts[i].map(|_| w.compression_m);
             let Some(c) = contacts[i] else {
                 w.force_lat_n = 0.0;
-                // A wheel in the air spins freely (no drive: the open differential sends torque to the
-                // loaded side in reality; here it is simply not applied).
+                // An airborne wheel keeps its spin; no torque is applied to it.
                 w.out = WheelState {
                     contact: None,
                     load_n: 0.0,
@@ -527,19 +525,17 @@ impl Plant {
             w.force_lat_n += (f_ss.lat_n - w.force_lat_n) * (1.0 - (-dt / tau).exp());
             let fx = f_ss.long_n;
 
-            // Drive torque split in proportion to load (a locked-differential idealisation: no
-            // inner-wheel spin-up in tight turns). Wheel spin, semi-implicit in the slip stiffness so the stiff spin mode stays stable.
-            let drive_t = if w.driven && drive_fz > 0.0 {
-                drive_n * w.radius_m * load / drive_fz.max(1e-9)
+            // Open differential: equal drive torque on the driven wheels in contact (a load-
+            // proportional split yaws the vehicle in turns). Brakes: fixed split by static load,
+            // equal left/right, capped at μ·F_z.
+            let drive_t = if w.driven {
+                drive_n * w.radius_m / driven_in_contact
             } else {
                 0.0
             };
-            let brake_t = if total_fz > 0.0 {
-                (brake_n * load / total_fz).min(c.mu * load) * w.radius_m
-            } else {
-                0.0
-            };
+            let brake_t = (brake_n * w.preload_n / total_preload_n).min(c.mu * load) * w.radius_m;
             let rr_t = w.rolling_resistance * load * w.radius_m;
+            // Wheel spin, semi-implicit in the slip stiffness so the stiff spin mode stays stable.
             let dfx_domega =
                 w.n_tyres * w.tyre.slip_stiffness_n(load / w.n_tyres) * w.radius_m / den;
             let i_eff = w.spin_inertia_kgm2 + dt * w.radius_m * dfx_domega;
@@ -551,7 +547,9 @@ impl Plant {
                 omega_free - dissipate * omega_free.signum()
             };
 
-            let force = ex * fx + ey * w.force_lat_n + body_rot * Vector::new(0.0, 0.0, load);
+            // The wheel is lumped into the body, so the ground reaction acts along the contact normal
+            // (load along the body z would add a spurious m·g·sin φ lateral force in roll).
+            let force = ex * fx + ey * w.force_lat_n + n * load;
             applied.push((body, force, c.point));
             w.cached_tile = Some(c.tile);
             w.out = WheelState {

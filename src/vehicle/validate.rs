@@ -7,7 +7,7 @@ use nalgebra::{Point3, Vector2, Vector3};
 use rapier3d_f64::prelude::*;
 use serde::Serialize;
 
-use super::tyre::G_MPS2;
+use super::tyre::{G_MPS2, TyreModel};
 use super::{Plant, PlantConfig, StartPose, VehicleError, VehicleParams, VehicleState};
 
 /// One row of the validation table.
@@ -238,7 +238,7 @@ pub fn static_load_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleE
 }
 
 /// Steady-state quantities averaged over the last part of a constant-steer circle.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Steady {
     steer_rad: f64,
     yaw_rate_radps: f64,
@@ -248,7 +248,56 @@ struct Steady {
     /// Radii of the steer axle and trailer axle about the instantaneous centre [m].
     steer_axle_radius_m: f64,
     trailer_axle_radius_m: f64,
+    /// Mean load [N] and slip ratio of every wheel position, in `VehicleState::wheels` order.
+    wheel_load_slip: Vec<(f64, f64)>,
 }
+
+impl Steady {
+    /// Slip angle [rad] the tyre model needs on one axle to carry `force_n` laterally, with the
+    /// operating-point wheel loads and slip ratios (the axle's nonlinear characteristic inverted).
+    fn axle_slip_rad(
+        &self,
+        params: &VehicleParams,
+        axle: &str,
+        force_n: f64,
+    ) -> Result<f64, VehicleError> {
+        let t = &params.tractor;
+        let a = match (axle, &params.trailer) {
+            ("steer", _) => &t.steer_axle,
+            ("drive", _) => &t.drive_axle,
+            (_, Some(tr)) => &tr.axle,
+            _ => return Err(VehicleError::Build(format!("no axle {axle}"))),
+        };
+        let tyre =
+            TyreModel::new(&a.tyre).ok_or_else(|| VehicleError::Build("tyre load index".into()))?;
+        let first = match axle {
+            "steer" => 0,
+            "drive" => 2,
+            _ => 4,
+        };
+        let wheels = &self.wheel_load_slip[first..first + 2];
+        let n = a.tyres_per_side as f64;
+        let lateral = |alpha: f64| -> f64 {
+            wheels
+                .iter()
+                .map(|&(fz, kappa)| -tyre.steady_force(n, fz, kappa, alpha.tan(), ROAD_MU).lat_n)
+                .sum()
+        };
+        let (mut lo, mut hi) = (0.0, 0.3);
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if lateral(mid) < force_n {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        Ok(0.5 * (lo + hi))
+    }
+}
+
+/// Road friction of the validation grounds (the paper's asphalt).
+const ROAD_MU: f64 = 0.85;
 
 fn steady_circle(
     params: &VehicleParams,
@@ -260,6 +309,7 @@ fn steady_circle(
     let t = &params.tractor;
     let cg_local = Vector3::new(-t.cg_x_m, 0.0, t.cg_height_m);
     let mut m = [Mean::default(); 7];
+    let mut wheels: Vec<(Mean, Mean)> = Vec::new();
     let from = duration_s - average_s;
     // Large enough for the slowest, widest circle in the suite.
     let ground = plane_ground(1000.0, 0.0, Vector3::zeros())?;
@@ -287,6 +337,11 @@ fn steady_circle(
             m[4].add(s.articulation_rad);
             m[5].add(radius(s.steer_axle));
             m[6].add(s.trailer_axle.map_or(0.0, radius));
+            wheels.resize(s.wheels.len(), (Mean::default(), Mean::default()));
+            for (acc, w) in wheels.iter_mut().zip(&s.wheels) {
+                acc.0.add(w.load_n);
+                acc.1.add(w.slip_ratio);
+            }
         },
     )?;
     Ok(Steady {
@@ -297,12 +352,19 @@ fn steady_circle(
         articulation_rad: m[4].get(),
         steer_axle_radius_m: m[5].get(),
         trailer_axle_radius_m: m[6].get(),
+        wheel_load_slip: wheels.iter().map(|(fz, k)| (fz.get(), k.get())).collect(),
     })
 }
 
 /// Steady circles R = 100/200/400 m at 40/60/80 km/h: steer angle vs δ = atan(L1/R_r) + K·a_y,
 /// articulation vs Γ = asin(L2/R_h) − atan(f/R_r) + K_Γ·a_y (exact kinematic terms; the small-angle
 /// forms of §9 #1, #2 differ by < 0.1 % here). R_r, R_h, a_y from the simulated motion.
+/// The slip terms K·a_y = α_f − α_r and K_Γ·a_y = α_r − α_t come from each axle's tyre
+/// characteristic carrying its static-load share W_i·a_y/g (the steady single-track force balance),
+/// evaluated with the tyre model at the operating-point wheel loads and slip ratios. The purely
+/// linear K (tangent C at α = 0, printed as K_lin) misses the TMeasy/brush curvature: at
+/// 0.11–0.14 g each axle's slip is ~3–5 % above Cα, and because K is the small difference
+/// W_f/C_f − W_r/C_r that shifts δ by ~5 % for these near-neutral vehicles.
 pub fn steady_circle_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> {
     let lin = params.linear_constants()?;
     let l1 = params.tractor.wheelbase_m;
@@ -315,8 +377,15 @@ pub fn steady_circle_checks(params: &VehicleParams) -> Result<Vec<Check>, Vehicl
         let s = steady_circle(params, u, steer, 40.0, 10.0)?;
         let r_rear = s.drive_axle_speed_mps / s.yaw_rate_radps;
         let a_y = s.cg_speed_mps * s.yaw_rate_radps;
-        let delta_cf = (l1 / r_rear).atan() + lin.understeer_rad_per_mps2 * a_y;
-        let tag = format!("R {radius_m:.0} m, {kmh:.0} km/h");
+        let loads = params.static_loads();
+        let alpha_f = s.axle_slip_rad(params, "steer", loads.steer_n * a_y / G_MPS2)?;
+        let alpha_r = s.axle_slip_rad(params, "drive", loads.drive_n * a_y / G_MPS2)?;
+        let delta_cf = (l1 / r_rear).atan() + alpha_f - alpha_r;
+        let tag = format!(
+            "R {radius_m:.0} m, {kmh:.0} km/h, K_eff {:.2e} (K_lin {:.2e})",
+            (alpha_f - alpha_r) / a_y,
+            lin.understeer_rad_per_mps2
+        );
         out.push(Check::relative(
             &params.name,
             format!("steer angle, {tag}"),
@@ -325,9 +394,14 @@ pub fn steady_circle_checks(params: &VehicleParams) -> Result<Vec<Check>, Vehicl
             s.steer_rad,
             0.03,
         ));
-        if let (Some(tr), Some(kg)) = (&params.trailer, lin.articulation_gain_rad_per_mps2) {
+        if let Some(tr) = &params.trailer {
             let r_hitch = r_rear.hypot(f);
-            let gamma_cf = (tr.axle_x_m / r_hitch).asin() - (f / r_rear).atan() + kg * a_y;
+            let alpha_t = s.axle_slip_rad(
+                params,
+                "trailer",
+                loads.trailer_n.unwrap_or(0.0) * a_y / G_MPS2,
+            )?;
+            let gamma_cf = (tr.axle_x_m / r_hitch).asin() - (f / r_rear).atan() + alpha_r - alpha_t;
             out.push(Check::relative(
                 &params.name,
                 format!("articulation, {tag}"),
@@ -719,18 +793,27 @@ pub fn format_table(checks: &[Check]) -> String {
                 format!("{:.1}%", 100.0 * c.tolerance),
             )
         } else {
-            (format!("{:+.4}", c.error), format!("{:.4}", c.tolerance))
+            (format!("{:+.2e}", c.error), format!("{:.1e}", c.tolerance))
         };
         s += &format!(
-            "{:<20} {:<72} {:>14.6} {:>14.6} {:>10} {:>9} {:>5}\n",
+            "{:<20} {:<72} {:>14} {:>14} {:>10} {:>9} {:>5}\n",
             c.vehicle,
             format!("{} [{}]", c.quantity, c.unit),
-            c.closed_form,
-            c.simulated,
+            number(c.closed_form),
+            number(c.simulated),
             err,
             tol,
             if c.pass { "yes" } else { "NO" }
         );
     }
     s
+}
+
+/// Six significant digits, scientific for small non-zero magnitudes.
+fn number(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        format!("{x:.4e}")
+    } else {
+        format!("{x:.6}")
+    }
 }
