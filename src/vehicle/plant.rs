@@ -305,23 +305,23 @@ impl Plant {
             trailer = Some(b);
         }
 
-        // Initial speed: multibody links ignore set_linvel (§4.1), so write the root's generalized velocity.
+        // Initial speed: multibody links ignore set_linvel in the dynamics (§4.1), so write the
+        // root's generalized velocity; set_linvel on every body as well so that the first step's
+        // slips (read before rapier rebuilds the link velocities) see the same speed.
         let v0 = rot * Vector::new(start.speed_mps, 0.0, 0.0);
-        match world.multibody_joints.rigid_body_link(tractor).copied() {
-            Some(link) => {
-                let mb = world
-                    .multibody_joints
-                    .get_multibody_mut(link.multibody)
-                    .ok_or_else(|| VehicleError::Build("multibody missing".into()))?;
-                let mut gv = mb.generalized_velocity_mut();
-                gv[0] = v0.x;
-                gv[1] = v0.y;
-                gv[2] = v0.z;
-            }
-            None => {
-                if let Some(rb) = world.bodies.get_mut(tractor) {
-                    rb.set_linvel(v0, true);
-                }
+        if let Some(link) = world.multibody_joints.rigid_body_link(tractor).copied() {
+            let mb = world
+                .multibody_joints
+                .get_multibody_mut(link.multibody)
+                .ok_or_else(|| VehicleError::Build("multibody missing".into()))?;
+            let mut gv = mb.generalized_velocity_mut();
+            gv[0] = v0.x;
+            gv[1] = v0.y;
+            gv[2] = v0.z;
+        }
+        for h in [Some(tractor), plate, trailer].into_iter().flatten() {
+            if let Some(rb) = world.bodies.get_mut(h) {
+                rb.set_linvel(v0, true);
             }
         }
         for w in &mut wheels {
