@@ -192,16 +192,21 @@ fn axle_load(s: &VehicleState, prefix: &str) -> f64 {
         .sum()
 }
 
-/// Static axle loads after 3 s at rest vs the planar statics of the JSON (tolerance 1 %).
+/// Static axle loads after a 5 cm drop and 6 s at rest vs the planar statics of the JSON (tolerance 1 %).
 pub fn static_load_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> {
     let mut last = None;
     run(
         params,
         plane_ground(200.0, 0.0, Vector3::zeros())?,
-        at_origin(0.0),
+        // Dropped from 5 cm above the nominal ride height, so the loads come from the settled
+        // dynamics (springs, dampers, fifth-wheel chain), not from the initial preload balance.
+        StartPose {
+            z_m: 0.05,
+            ..at_origin(0.0)
+        },
         0.0,
         Driver::Coast,
-        3.0,
+        6.0,
         |s| last = Some(s.clone()),
     )?;
     let s = last.ok_or_else(|| VehicleError::Build("no samples".into()))?;
