@@ -6,3 +6,4 @@
 pub mod road;
 pub mod control;
 pub mod sim;
+pub mod record;
