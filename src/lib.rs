@@ -8,4 +8,5 @@ pub mod metrics;
 pub mod report;
 pub mod road;
 pub mod sim;
+pub mod record;
 pub mod vehicle;
