@@ -88,7 +88,10 @@ impl Centreline {
     /// [`Centreline::resample`] for anything else.
     pub fn from_uniform_nodes(nodes: Vec<Node>) -> Result<Self, RoadError> {
         if nodes.len() < 3 {
-            return Err(RoadError::TooFewPoints { count: nodes.len() });
+            return Err(RoadError::Invalid(format!(
+                "a centreline needs at least 3 nodes, got {}",
+                nodes.len()
+            )));
         }
         for (i, n) in nodes.iter().enumerate() {
             let vals = [
@@ -102,14 +105,21 @@ impl Centreline {
                 n.superelevation,
             ];
             if vals.iter().any(|v| !v.is_finite()) {
-                return Err(RoadError::NonFinite { index: i });
+                return Err(RoadError::Invalid(format!(
+                    "centreline node {i} (s = {} m): a value is NaN or infinite",
+                    n.s_m
+                )));
             }
         }
         let ds_m = nodes[1].s_m - nodes[0].s_m;
         for (i, w) in nodes.windows(2).enumerate() {
             let d = w[1].s_m - w[0].s_m;
             if d <= 0.0 {
-                return Err(RoadError::NonIncreasingStation { index: i + 1, s_m: w[1].s_m });
+                return Err(RoadError::Invalid(format!(
+                    "centreline node {}: station {} m does not increase",
+                    i + 1,
+                    w[1].s_m
+                )));
             }
             if (d - ds_m).abs() > 1e-6 * ds_m.max(1.0) {
                 return Err(RoadError::Invalid(format!(
@@ -122,7 +132,8 @@ impl Centreline {
     }
 
     /// Resample any sampled description onto the dense uniform grid. `eval` gives the exact
-    /// node at a station in `[s_start, s_end]`; the grid step is the largest ≤
+    /// node at a station in `[s_start, s_end]` and is called in increasing order of `s` (so
+    /// integrating generators may keep state); the grid step is the largest ≤
     /// [`Self::NODE_SPACING_M`] that divides the length evenly.
     pub fn resample(
         s_start: f64,
@@ -312,7 +323,10 @@ fn quintic_xy(a: &Node, b: &Node, h: f64, t: f64) -> (Vector2<f64>, Vector2<f64>
     let ends = |n: &Node| {
         let (s, c) = n.heading_rad.sin_cos();
         let k = n.curvature_1pm;
-        ([n.x_m, c * h, -k * s * h * h], [n.y_m, s * h, k * c * h * h])
+        (
+            [n.x_m, c * h, -k * s * h * h],
+            [n.y_m, s * h, k * c * h * h],
+        )
     };
     let ((ax, ay), (bx, by)) = (ends(a), ends(b));
     let x = quintic(ax, bx, t);
@@ -373,7 +387,11 @@ mod tests {
                 None => c.project_global(p, th),
                 Some(sp) => c.project_near(p, th, sp, 20.0),
             };
-            assert!((pr.lateral_m - off).abs() < 1e-3, "offset {} vs {off}", pr.lateral_m);
+            assert!(
+                (pr.lateral_m - off).abs() < 1e-3,
+                "offset {} vs {off}",
+                pr.lateral_m
+            );
             assert!((pr.s_m - s).abs() < 1e-2, "station {} vs {s}", pr.s_m);
             assert!(pr.heading_error_rad.abs() < 1e-6);
             s_prev = Some(pr.s_m);

@@ -1,0 +1,271 @@
+//! The road surface as rapier trimesh tiles for the wheels' ray casts (roads.md §5).
+//!
+//! Cross-section rows at lateral offsets (lane lines plus shoulders, + left), vertex
+//! p = (x, y)_c + y·n, z = z_c − e·y. Rows are at most `station_spacing_m` apart and closer
+//! where superelevation changes fast, so the planar triangles stay within
+//! `max_z_error_m` of the centreline model. Tiles of `tile_length_m` share boundary rows.
+
+use std::ops::Range;
+
+use nalgebra::Point3;
+use rapier3d_f64::prelude::{Collider, ColliderBuilder, Vector};
+use serde::{Deserialize, Serialize};
+
+use super::{Road, RoadError};
+
+/// How to mesh a road. Unknown fields are rejected.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshOptions {
+    /// Largest distance between cross-section rows along s, m. Default 2 m (issue #2).
+    pub station_spacing_m: f64,
+    /// Height error budget of the flat triangles against z_c − e·y, m; rows are added where
+    /// superelevation changes fast (the I-84 file steps e by 0.04 in 5 m). Default 0.5 mm,
+    /// a quarter of the 2 mm ray-cast acceptance in issue #2.
+    pub max_z_error_m: f64,
+    /// Lanes meshed on each side of the centreline. Default 2 (roads.md §5: ±3.6, ±7.2 m).
+    pub lanes_each_side: usize,
+    /// Paved shoulder outside the outer lane line on each side, m. Default 3 m (issue #2).
+    pub shoulder_m: f64,
+    /// Length of one collider tile along s, m. Default 100 m (roads.md §5, vehicle-physics §3).
+    pub tile_length_m: f64,
+    /// Coulomb friction of the surface. Default 0.85, the paper's asphalt (roads.md §5).
+    pub friction: f64,
+}
+
+impl Default for MeshOptions {
+    fn default() -> Self {
+        Self {
+            station_spacing_m: 2.0,
+            max_z_error_m: 0.5e-3,
+            lanes_each_side: 2,
+            shoulder_m: 3.0,
+            tile_length_m: 100.0,
+            friction: 0.85,
+        }
+    }
+}
+
+/// One collider's share of the mesh: contiguous vertex and triangle ranges.
+#[derive(Debug, Clone, PartialEq)]
+struct Tile {
+    vertices: Range<usize>,
+    triangles: Range<usize>,
+}
+
+/// Triangle mesh of a road surface, split into tiles. Triangles wind counter-clockwise seen
+/// from above (normals +z).
+#[derive(Debug, Clone)]
+pub struct RoadMesh {
+    vertices: Vec<Point3<f64>>,
+    triangles: Vec<[u32; 3]>,
+    tiles: Vec<Tile>,
+    friction: f64,
+}
+
+impl RoadMesh {
+    /// Mesh the carriageway and shoulders of `road`.
+    pub fn build(road: &Road, opts: &MeshOptions) -> Result<RoadMesh, RoadError> {
+        let bad = |field: &str, v: f64| {
+            RoadError::Invalid(format!(
+                "mesh option `{field}` must be positive and finite, got {v}"
+            ))
+        };
+        for (f, v) in [
+            ("station_spacing_m", opts.station_spacing_m),
+            ("max_z_error_m", opts.max_z_error_m),
+            ("tile_length_m", opts.tile_length_m),
+            ("friction", opts.friction),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(f, v));
+            }
+        }
+        if !(opts.shoulder_m.is_finite() && opts.shoulder_m >= 0.0) {
+            return Err(bad("shoulder_m", opts.shoulder_m));
+        }
+        let w = road.lane_width_m;
+        let n = opts.lanes_each_side as f64;
+        let mut offsets: Vec<f64> = (-(opts.lanes_each_side as i64)..=opts.lanes_each_side as i64)
+            .map(|k| k as f64 * w)
+            .collect();
+        if opts.shoulder_m > 0.0 {
+            offsets.insert(0, -(n * w + opts.shoulder_m));
+            offsets.push(n * w + opts.shoulder_m);
+        }
+        let half_width = n * w + opts.shoulder_m;
+        let widest_gap = offsets.windows(2).map(|g| g[1] - g[0]).fold(0.0, f64::max);
+        let stations = row_stations(road, opts, widest_gap);
+        let cl = &road.centreline;
+        let m = offsets.len();
+        let mut vertices = Vec::with_capacity(stations.len() * m);
+        for &s in &stations {
+            let rp = cl.eval(s);
+            if rp.curvature_1pm.abs() * half_width >= 0.95 {
+                return Err(RoadError::Invalid(format!(
+                    "road `{}` at station {s:.1} m: radius {:.1} m is too small for a mesh {half_width:.1} m wide each side (the inner edge would fold)",
+                    road.name,
+                    1.0 / rp.curvature_1pm.abs()
+                )));
+            }
+            let nrm = rp.left_normal();
+            for &y in &offsets {
+                vertices.push(Point3::new(
+                    rp.position.x + y * nrm.x,
+                    rp.position.y + y * nrm.y,
+                    rp.surface_z_at(y),
+                ));
+            }
+        }
+        // Tile boundaries: the rows closest to multiples of the tile length.
+        let mut cuts = vec![0usize];
+        let mut next = opts.tile_length_m;
+        for (j, &s) in stations.iter().enumerate().skip(1) {
+            if s >= next - 1e-9 || j == stations.len() - 1 {
+                cuts.push(j);
+                while next <= s + 1e-9 {
+                    next += opts.tile_length_m;
+                }
+            }
+        }
+        let mut triangles = Vec::new();
+        let mut tiles = Vec::new();
+        for c in cuts.windows(2) {
+            let t0 = triangles.len();
+            for j in c[0]..c[1] {
+                for i in 0..m - 1 {
+                    let a = (j * m + i) as u32;
+                    let (b, cc, d) = (a + m as u32, a + m as u32 + 1, a + 1);
+                    triangles.push([a, b, cc]);
+                    triangles.push([a, cc, d]);
+                }
+            }
+            tiles.push(Tile {
+                vertices: c[0] * m..(c[1] + 1) * m,
+                triangles: t0..triangles.len(),
+            });
+        }
+        Ok(RoadMesh {
+            vertices,
+            triangles,
+            tiles,
+            friction: opts.friction,
+        })
+    }
+
+    /// A flat z = 0 square of side 2·`half_size_m` centred on the origin, for steady-state
+    /// and LUT runs; tiles of at most 100 m, friction 0.85 (as the road defaults).
+    pub fn flat_pad(half_size_m: f64) -> Result<RoadMesh, RoadError> {
+        if !(half_size_m.is_finite() && half_size_m > 0.0) {
+            return Err(RoadError::Invalid(format!(
+                "flat pad half size must be positive and finite, got {half_size_m} m"
+            )));
+        }
+        let defaults = MeshOptions::default();
+        let n = (2.0 * half_size_m / defaults.tile_length_m).ceil().max(1.0) as usize;
+        let step = 2.0 * half_size_m / n as f64;
+        let mut vertices = Vec::with_capacity(4 * n * n);
+        let mut triangles = Vec::with_capacity(2 * n * n);
+        let mut tiles = Vec::with_capacity(n * n);
+        for iy in 0..n {
+            for ix in 0..n {
+                let (x0, y0) = (
+                    -half_size_m + ix as f64 * step,
+                    -half_size_m + iy as f64 * step,
+                );
+                let v0 = vertices.len();
+                vertices.extend([
+                    Point3::new(x0, y0, 0.0),
+                    Point3::new(x0 + step, y0, 0.0),
+                    Point3::new(x0 + step, y0 + step, 0.0),
+                    Point3::new(x0, y0 + step, 0.0),
+                ]);
+                let t0 = triangles.len();
+                let v = v0 as u32;
+                triangles.push([v, v + 1, v + 2]);
+                triangles.push([v, v + 2, v + 3]);
+                tiles.push(Tile {
+                    vertices: v0..v0 + 4,
+                    triangles: t0..t0 + 2,
+                });
+            }
+        }
+        Ok(RoadMesh {
+            vertices,
+            triangles,
+            tiles,
+            friction: defaults.friction,
+        })
+    }
+
+    /// One fixed trimesh collider per tile (flags empty: rays only need the faces).
+    pub fn colliders(&self) -> Result<Vec<Collider>, RoadError> {
+        self.tiles
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                let base = t.vertices.start as u32;
+                let verts: Vec<Vector> = self.vertices[t.vertices.clone()]
+                    .iter()
+                    .map(|p| Vector::new(p.x, p.y, p.z))
+                    .collect();
+                let idx: Vec<[u32; 3]> = self.triangles[t.triangles.clone()]
+                    .iter()
+                    .map(|tr| [tr[0] - base, tr[1] - base, tr[2] - base])
+                    .collect();
+                ColliderBuilder::trimesh(verts, idx)
+                    .map(|b| b.friction(self.friction).build())
+                    .map_err(|e| {
+                        RoadError::Invalid(format!("mesh tile {k}: trimesh rejected: {e:?}"))
+                    })
+            })
+            .collect()
+    }
+
+    /// All vertices, world frame (tiles share their boundary rows).
+    pub fn vertices(&self) -> &[Point3<f64>] {
+        &self.vertices
+    }
+
+    /// All triangles as indices into [`Self::vertices`], counter-clockwise from above.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    pub fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+}
+
+/// Row stations: node-grid aligned steps of at most `station_spacing_m`, halved where the
+/// twist of a quad (Δe·Δy/4, the bilinear term a flat triangle cannot follow) would exceed
+/// the error budget; a row on every multiple of the tile length.
+fn row_stations(road: &Road, opts: &MeshOptions, widest_gap_m: f64) -> Vec<f64> {
+    let cl = &road.centreline;
+    let len = cl.length_m();
+    let min_step = cl.node_spacing_m() / 64.0;
+    let mut out = vec![0.0];
+    let mut s = 0.0;
+    while s < len - 1e-9 {
+        let next_tile = ((s / opts.tile_length_m).floor() + 1.0) * opts.tile_length_m;
+        let mut step = opts.station_spacing_m.min(next_tile - s).min(len - s);
+        let e0 = cl.eval(s).superelevation;
+        while step > min_step
+            && (cl.eval(s + step).superelevation - e0).abs() * widest_gap_m / 4.0
+                > opts.max_z_error_m
+        {
+            step *= 0.5;
+        }
+        s = if len - (s + step) < 1e-6 {
+            len
+        } else {
+            s + step
+        };
+        out.push(s);
+    }
+    out
+}
