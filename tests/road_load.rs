@@ -29,17 +29,37 @@ fn shasta_stand_in_is_labelled_synthetic() {
 }
 
 #[test]
-fn file_positions_are_interpolated_through_the_rows_with_file_headings() {
-    // Every 5 m file row must be a node of the dense table (0.5 m grid), reproduced exactly.
+fn file_rows_are_reproduced_with_exact_heading_and_position_within_the_rounding() {
+    // Headings pass through every row; positions, integrated from them, stay within the
+    // 0.01 m rounding of the rows' x, y; curvature is dψ/ds, the file's exact clothoid κ.
     let text = std::fs::read_to_string(road::shipped_dir().join("i5_shasta_lake.csv")).unwrap();
     let r = road::shipped("i5_shasta_lake").unwrap();
-    for line in text.lines().skip(1).step_by(37) {
+    let (mut worst_xy, mut worst_k) = (0.0f64, 0.0f64);
+    for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
         let p = r.eval(v[0]);
-        assert!((p.position.x - v[1]).abs() < 1e-9 && (p.position.y - v[2]).abs() < 1e-9);
         assert!((p.heading_rad - v[3]).abs() < 1e-9);
-        assert!((p.curvature_1pm - v[4]).abs() < 1e-9);
+        worst_xy = worst_xy.max((p.position.x - v[1]).hypot(p.position.y - v[2]));
+        worst_k = worst_k.max((p.curvature_1pm - v[4]).abs());
     }
+    println!("Shasta rows: worst position miss {worst_xy:.4} m, curvature {worst_k:.1e} 1/m");
+    assert!(worst_xy < 0.01 && worst_k < 2e-5);
+}
+
+#[test]
+fn cabbage_hill_curvature_is_smooth_between_nodes() {
+    // Rounded x, y must not leak into curvature: no spikes between the 0.5 m nodes.
+    let r = road::shipped("i84_cabbage_hill_wb").unwrap();
+    let (mut max_k, mut max_jump) = (0.0f64, 0.0f64);
+    let mut prev = r.eval(0.0).curvature_1pm;
+    for k in 1..=(r.length_m() / 0.05) as usize {
+        let c = r.eval(k as f64 * 0.05).curvature_1pm;
+        max_k = max_k.max(c.abs());
+        max_jump = max_jump.max((c - prev).abs());
+        prev = c;
+    }
+    println!("Cabbage Hill WB: max |κ| {max_k:.5} 1/m, max change per 5 cm {max_jump:.1e} 1/m");
+    assert!(max_k < 1.0 / 240.0 && max_jump < 1e-5, "{max_k} {max_jump}");
 }
 
 #[test]

@@ -84,6 +84,7 @@ fn translating_the_road_by_10km_gives_identical_projections() {
         ..road.clone()
     };
     let mut s_prev = None;
+    let (mut worst_s, mut worst_h, mut worst_l) = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..500 {
         let s = 3.0 + k as f64 * 19.1;
         let rp = road.eval(s);
@@ -97,9 +98,15 @@ fn translating_the_road_by_10km_gives_identical_projections() {
             s_prev,
             30.0,
         );
-        assert!((a.s_m - b.s_m).abs() < 1e-8, "{} vs {}", a.s_m, b.s_m);
-        assert!((a.lateral_m - b.lateral_m).abs() < 1e-8);
-        assert!((a.heading_error_rad - b.heading_error_rad).abs() < 1e-12);
+        worst_s = worst_s.max((a.s_m - b.s_m).abs());
+        worst_l = worst_l.max((a.lateral_m - b.lateral_m).abs());
+        worst_h = worst_h.max((a.heading_error_rad - b.heading_error_rad).abs());
         s_prev = Some(a.s_m);
     }
+    println!(
+        "10 km shift: station {worst_s:.1e} m, offset {worst_l:.1e} m, heading {worst_h:.1e} rad"
+    );
+    // The shifted node table itself carries rounding of ulp(10 km) ≈ 2e-12 m, i.e. ~4e-12 rad
+    // of heading over a 0.5 m node step: that, not 1e-12, is the floor for the heading.
+    assert!(worst_s < 1e-9 && worst_l < 1e-9 && worst_h < 1e-10);
 }

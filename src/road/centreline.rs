@@ -159,6 +159,37 @@ impl Centreline {
         Self::from_uniform_nodes(nodes)
     }
 
+    /// Resample a curve known by its heading ψ(s): positions come from integrating
+    /// (cos ψ, sin ψ) from `start_xy` by Simpson's rule on sub-steps of at most 0.05 m
+    /// (≪ 1 mm over kilometres), so heading, curvature and position of every node agree.
+    /// `node(s)` supplies the other fields (its `x_m`, `y_m` are overwritten) and is called
+    /// in increasing order of `s`.
+    pub(crate) fn from_heading(
+        s_start: f64,
+        s_end: f64,
+        start_xy: [f64; 2],
+        heading: impl Fn(f64) -> f64,
+        mut node: impl FnMut(f64) -> Node,
+    ) -> Result<Self, RoadError> {
+        let (mut s_done, [mut x, mut y]) = (s_start, start_xy);
+        Self::resample(s_start, s_end, |s| {
+            let n = ((s - s_done) / 0.05).ceil().max(1.0) as usize;
+            let h = (s - s_done) / n as f64;
+            for k in 0..n {
+                let a = s_done + h * k as f64;
+                let (pa, pm, pb) = (heading(a), heading(a + 0.5 * h), heading(a + h));
+                x += h / 6.0 * (pa.cos() + 4.0 * pm.cos() + pb.cos());
+                y += h / 6.0 * (pa.sin() + 4.0 * pm.sin() + pb.sin());
+            }
+            s_done = s;
+            Node {
+                x_m: x,
+                y_m: y,
+                ..node(s)
+            }
+        })
+    }
+
     pub fn nodes(&self) -> &[Node] {
         &self.nodes
     }
@@ -318,21 +349,20 @@ fn quintic(a: [f64; 3], b: [f64; 3], t: f64) -> (f64, f64, f64) {
     (dot(&h), dot(&dh), dot(&ddh))
 }
 
-/// Plane position on a segment with its derivatives with respect to s.
+/// Plane position on a segment with its derivatives with respect to s. The Hermite runs
+/// on coordinates relative to node `a`, so the derivatives (heading, curvature) do not
+/// lose digits to the road's distance from the world origin.
 fn quintic_xy(a: &Node, b: &Node, h: f64, t: f64) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
-    let ends = |n: &Node| {
+    let ends = |n: &Node, x: f64, y: f64| {
         let (s, c) = n.heading_rad.sin_cos();
         let k = n.curvature_1pm;
-        (
-            [n.x_m, c * h, -k * s * h * h],
-            [n.y_m, s * h, k * c * h * h],
-        )
+        ([x, c * h, -k * s * h * h], [y, s * h, k * c * h * h])
     };
-    let ((ax, ay), (bx, by)) = (ends(a), ends(b));
+    let ((ax, ay), (bx, by)) = (ends(a, 0.0, 0.0), ends(b, b.x_m - a.x_m, b.y_m - a.y_m));
     let x = quintic(ax, bx, t);
     let y = quintic(ay, by, t);
     (
-        Vector2::new(x.0, y.0),
+        Vector2::new(a.x_m + x.0, a.y_m + y.0),
         Vector2::new(x.1 / h, y.1 / h),
         Vector2::new(x.2 / (h * h), y.2 / (h * h)),
     )

@@ -142,31 +142,35 @@ pub(crate) fn load(file: &str, text: &str) -> Result<Centreline, RoadError> {
     }
 }
 
-/// The shared layout: positions by cubic Hermite through (x, y) with tangents
-/// (cos ψ, sin ψ)·Δs from `heading_rad` (not the 5 m polyline, whose chord error is
-/// comparable to the CTE measured, roads.md §2); heading, curvature, grade and
-/// superelevation interpolated linearly from the file; z by cubic Hermite with slope `grade`.
+/// The shared layout. Positions are integrated from `heading_rad` (cubic Hermite in s) and
+/// start at row 0; they then pass within mm of every row. Interpolating x, y themselves
+/// would not do: they are rounded to 0.01 m, and a spline forced through them puts that
+/// rounding into the heading (±3 mrad) and curvature (±0.04 m⁻¹, R ≈ 26 m on a 250 m
+/// curve). Curvature is dψ/ds of the same Hermite, so it agrees with the positions. The
+/// file's `curvature_1pm` column (a 40 m moving average on I-84, roads.md §2) is not used.
+/// z is a cubic Hermite with slope `grade`; grade and superelevation are linear.
 fn load_shared(t: &Table) -> Result<Centreline, RoadError> {
     let s = t.column(&["s_m"])?;
     let x = t.column(&["x_east_m", "x_m"])?;
     let y = t.column(&["y_north_m", "y_m"])?;
     let psi = t.column(&["heading_rad"])?;
-    let kappa = t.column(&["curvature_1pm"])?;
     let grade = t.column(&["grade"])?;
     let z = t.column(&["z_m"])?;
     let e = t.column(&["superelevation"])?;
     let xy: Vec<[f64; 2]> = x.iter().zip(&y).map(|(&x, &y)| [x, y]).collect();
     t.check_samples(&xy, Some(&s))?;
-    hermite_resample(&Samples {
-        s,
-        x,
-        y,
-        psi,
-        kappa,
-        grade,
-        z,
-        e,
-    })
+    heading_resample(
+        t,
+        &Samples {
+            s,
+            x,
+            y,
+            psi,
+            grade,
+            z,
+            e,
+        },
+    )
 }
 
 /// Per-row centreline values, the shared layout's columns.
@@ -175,49 +179,95 @@ struct Samples {
     x: Vec<f64>,
     y: Vec<f64>,
     psi: Vec<f64>,
-    kappa: Vec<f64>,
     grade: Vec<f64>,
     z: Vec<f64>,
     e: Vec<f64>,
 }
 
-/// Dense nodes from rows: positions by cubic Hermite with tangents (cos ψ, sin ψ)·Δs, z by
-/// cubic Hermite with slope `grade`, the rest linear.
-fn hermite_resample(r: &Samples) -> Result<Centreline, RoadError> {
-    let Samples {
-        s,
-        x,
-        y,
-        psi,
-        kappa,
-        grade,
-        z,
-        e,
-    } = r;
-    let last = s.len() - 1;
-    Centreline::resample(s[0], s[last], |si| {
-        let i = s.partition_point(|&v| v <= si).clamp(1, last) - 1;
-        let h = s[i + 1] - s[i];
-        let u = ((si - s[i]) / h).clamp(0.0, 1.0);
-        let herm = |p0: f64, m0: f64, p1: f64, m1: f64| {
-            let (u2, u3) = (u * u, u * u * u);
-            (2.0 * u3 - 3.0 * u2 + 1.0) * p0
-                + (u3 - 2.0 * u2 + u) * h * m0
-                + (-2.0 * u3 + 3.0 * u2) * p1
-                + (u3 - u2) * h * m1
-        };
-        let lerp = |v: &[f64]| v[i] + (v[i + 1] - v[i]) * u;
-        Node {
-            s_m: si,
-            x_m: herm(x[i], psi[i].cos(), x[i + 1], psi[i + 1].cos()),
-            y_m: herm(y[i], psi[i].sin(), y[i + 1], psi[i + 1].sin()),
-            z_m: herm(z[i], grade[i], z[i + 1], grade[i + 1]),
-            heading_rad: lerp(psi),
-            curvature_1pm: lerp(kappa),
-            grade: lerp(grade),
-            superelevation: lerp(e),
+/// Largest distance allowed between a row's x, y and the path integrated from the headings,
+/// m. The shipped files agree to < 8 mm (x, y are rounded to 0.01 m); more means the
+/// `heading_rad` column does not describe the x, y columns.
+const MAX_ROW_DEVIATION_M: f64 = 0.05;
+
+/// Dense nodes from rows (see [`load_shared`]): heading by cubic Hermite with three-point
+/// slopes, positions integrated from it, z by cubic Hermite with slope `grade`, the rest
+/// linear. Fails naming the first row the integrated path misses by more than
+/// [`MAX_ROW_DEVIATION_M`].
+fn heading_resample(t: &Table, r: &Samples) -> Result<Centreline, RoadError> {
+    let n = r.s.len();
+    let slope: Vec<f64> = (0..n).map(|i| three_point_slope(&r.s, &r.psi, i)).collect();
+    let seg = |si: f64| {
+        let i = r.s.partition_point(|&v| v <= si).clamp(1, n - 1) - 1;
+        let h = r.s[i + 1] - r.s[i];
+        (i, h, ((si - r.s[i]) / h).clamp(0.0, 1.0))
+    };
+    let heading = |si: f64| {
+        let (i, h, u) = seg(si);
+        cubic_hermite(u, h, [r.psi[i], slope[i], r.psi[i + 1], slope[i + 1]])
+    };
+    let centreline = Centreline::from_heading(
+        r.s[0],
+        r.s[n - 1],
+        [r.x[0], r.y[0]],
+        |si| heading(si).0,
+        |si| {
+            let (i, h, u) = seg(si);
+            let (psi, kappa) = heading(si);
+            let lerp = |v: &[f64]| v[i] + (v[i + 1] - v[i]) * u;
+            Node {
+                s_m: si,
+                x_m: 0.0,
+                y_m: 0.0,
+                z_m: cubic_hermite(u, h, [r.z[i], r.grade[i], r.z[i + 1], r.grade[i + 1]]).0,
+                heading_rad: psi,
+                curvature_1pm: kappa,
+                grade: lerp(&r.grade),
+                superelevation: lerp(&r.e),
+            }
+        },
+    )?;
+    for i in 0..n {
+        let p = centreline.eval(r.s[i] - r.s[0]).position;
+        let miss_m = (p.x - r.x[i]).hypot(p.y - r.y[i]);
+        if miss_m > MAX_ROW_DEVIATION_M {
+            return Err(RoadError::Parse {
+                file: t.file.to_string(),
+                line: t.lines[i],
+                column: "heading_rad".into(),
+                message: format!(
+                    "the path integrated from the headings passes {miss_m:.3} m from this row's x, y (more than {MAX_ROW_DEVIATION_M} m): headings and positions disagree"
+                ),
+            });
         }
-    })
+    }
+    Ok(centreline)
+}
+
+/// Slope at row i of the parabola through rows i−1, i, i+1 (one-sided at the ends).
+fn three_point_slope(s: &[f64], v: &[f64], i: usize) -> f64 {
+    let last = s.len() - 1;
+    if i == 0 || i == last {
+        let (a, b) = if i == 0 { (0, 1) } else { (last - 1, last) };
+        return (v[b] - v[a]) / (s[b] - s[a]);
+    }
+    let (h0, h1) = (s[i] - s[i - 1], s[i + 1] - s[i]);
+    let (d0, d1) = ((v[i] - v[i - 1]) / h0, (v[i + 1] - v[i]) / h1);
+    (d0 * h1 + d1 * h0) / (h0 + h1)
+}
+
+/// Cubic Hermite on a segment of length h at u ∈ [0, 1] from [p0, slope0, p1, slope1]
+/// (slopes per metre): value and derivative per metre.
+fn cubic_hermite(u: f64, h: f64, [p0, m0, p1, m1]: [f64; 4]) -> (f64, f64) {
+    let (u2, u3) = (u * u, u * u * u);
+    let value = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+        + (u3 - 2.0 * u2 + u) * h * m0
+        + (-2.0 * u3 + 3.0 * u2) * p1
+        + (u3 - u2) * h * m1;
+    let d = (6.0 * u2 - 6.0 * u) * p0 / h
+        + (3.0 * u2 - 4.0 * u + 1.0) * m0
+        + (-6.0 * u2 + 6.0 * u) * p1 / h
+        + (3.0 * u2 - 2.0 * u) * m1;
+    (value, d)
 }
 
 /// Mean Earth radius used by the shared files' equirectangular projection, m (roads.md §2).
@@ -282,7 +332,6 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         x: Vec::with_capacity(n),
         y: Vec::with_capacity(n),
         psi: Vec::with_capacity(n),
-        kappa: Vec::with_capacity(n),
         grade: Vec::with_capacity(n),
         z: Vec::with_capacity(n),
         e: Vec::with_capacity(n),
@@ -307,7 +356,6 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         r.x.push(fx[0]);
         r.y.push(fy[0]);
         r.psi.push(psi);
-        r.kappa.push(kappa);
         r.z.push(z);
         r.grade.push(grade);
         r.e.push(aashto_superelevation(kappa));
@@ -324,7 +372,7 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         }
         r.s.push(r.s[i - 1] + d);
     }
-    hermite_resample(&r)
+    heading_resample(t, &r)
 }
 
 /// Half width of the smoothing window of the plain loader, m: long enough to average out

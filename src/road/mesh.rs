@@ -11,7 +11,7 @@ use nalgebra::Point3;
 use rapier3d_f64::prelude::{Collider, ColliderBuilder, Vector};
 use serde::{Deserialize, Serialize};
 
-use super::{Road, RoadError};
+use super::{Centreline, Road, RoadError, RoadPoint};
 
 /// How to mesh a road. Unknown fields are rejected.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -94,8 +94,7 @@ impl RoadMesh {
             offsets.push(n * w + opts.shoulder_m);
         }
         let half_width = n * w + opts.shoulder_m;
-        let widest_gap = offsets.windows(2).map(|g| g[1] - g[0]).fold(0.0, f64::max);
-        let stations = row_stations(road, opts, widest_gap);
+        let stations = row_stations(road, opts, &offsets);
         let cl = &road.centreline;
         let m = offsets.len();
         let mut vertices = Vec::with_capacity(stations.len() * m);
@@ -108,14 +107,7 @@ impl RoadMesh {
                     1.0 / rp.curvature_1pm.abs()
                 )));
             }
-            let nrm = rp.left_normal();
-            for &y in &offsets {
-                vertices.push(Point3::new(
-                    rp.position.x + y * nrm.x,
-                    rp.position.y + y * nrm.y,
-                    rp.surface_z_at(y),
-                ));
-            }
+            vertices.extend(offsets.iter().map(|&y| vertex(&rp, y)));
         }
         // Tile boundaries: the rows closest to multiples of the tile length.
         let mut cuts = vec![0usize];
@@ -241,10 +233,13 @@ impl RoadMesh {
     }
 }
 
-/// Row stations: node-grid aligned steps of at most `station_spacing_m`, halved where the
-/// twist of a quad (Δe·Δy/4, the bilinear term a flat triangle cannot follow) would exceed
-/// the error budget; a row on every multiple of the tile length.
-fn row_stations(road: &Road, opts: &MeshOptions, widest_gap_m: f64) -> Vec<f64> {
+/// Row stations: steps of at most `station_spacing_m`, halved until [`step_error`] is
+/// within the budget; a row on every multiple of the tile length. The error has to be
+/// measured inside the step, not from its end values: superelevation is piecewise linear
+/// (kinks at every file row, e.g. where e flips from +0.02 to −0.02 within 5 m), and a
+/// kink halfway along a step that the end values call small still bends the outer edge
+/// (|y| = 10.2 m) by Δe·|y|/2, which measured 2.3 mm with a twist-only criterion.
+fn row_stations(road: &Road, opts: &MeshOptions, offsets: &[f64]) -> Vec<f64> {
     let cl = &road.centreline;
     let len = cl.length_m();
     let min_step = cl.node_spacing_m() / 64.0;
@@ -253,11 +248,7 @@ fn row_stations(road: &Road, opts: &MeshOptions, widest_gap_m: f64) -> Vec<f64> 
     while s < len - 1e-9 {
         let next_tile = ((s / opts.tile_length_m).floor() + 1.0) * opts.tile_length_m;
         let mut step = opts.station_spacing_m.min(next_tile - s).min(len - s);
-        let e0 = cl.eval(s).superelevation;
-        while step > min_step
-            && (cl.eval(s + step).superelevation - e0).abs() * widest_gap_m / 4.0
-                > opts.max_z_error_m
-        {
+        while step > min_step && step_error(cl, offsets, s, s + step) > opts.max_z_error_m {
             step *= 0.5;
         }
         s = if len - (s + step) < 1e-6 {
@@ -268,4 +259,59 @@ fn row_stations(road: &Road, opts: &MeshOptions, widest_gap_m: f64) -> Vec<f64> 
         out.push(s);
     }
     out
+}
+
+/// Largest height error, m, of the two triangles per quad between the rows at `s0` and
+/// `s1` against the model surface z_c − e·y at the same world x, y. Sampled at every
+/// centreline node inside the step (where e kinks) and at quarter points, on each offset
+/// line and on the quad diagonal (where the planar split departs most from a twisted
+/// quad). The triangles' point is compared with the model point of the same (s, y) and the
+/// small plan offset between the two (chord error on curves) is carried over with the
+/// model's slope.
+fn step_error(cl: &Centreline, offsets: &[f64], s0: f64, s1: f64) -> f64 {
+    let h = s1 - s0;
+    let (r0, r1) = (cl.eval(s0), cl.eval(s1));
+    let e_slope = (r1.superelevation - r0.superelevation) / h;
+    let ds = cl.node_spacing_m();
+    let first_node = (s0 / ds).floor() as usize + 1;
+    let samples = (first_node..)
+        .map(|k| k as f64 * ds)
+        .take_while(|&s| s < s1)
+        .chain([0.25, 0.5, 0.75].map(|u| s0 + u * h));
+    let mut worst = 0.0f64;
+    for sigma in samples {
+        let u = (sigma - s0) / h;
+        let m = cl.eval(sigma);
+        let (t, n) = (m.tangent(), m.left_normal());
+        for gap in offsets.windows(2) {
+            let corner = |rp: &RoadPoint, y: f64| vertex(rp, y).coords;
+            let (p00, p01) = (corner(&r0, gap[0]), corner(&r0, gap[1]));
+            let (p10, p11) = (corner(&r1, gap[0]), corner(&r1, gap[1]));
+            for v in [0.0, u, 1.0] {
+                let y = gap[0] + v * (gap[1] - gap[0]);
+                // Same split as the triangles built in `RoadMesh::build`.
+                let tri = if v <= u {
+                    p00 + u * (p10 - p00) + v * (p11 - p10)
+                } else {
+                    p00 + v * (p01 - p00) + u * (p11 - p01)
+                };
+                let d = tri - vertex(&m, y).coords;
+                let along = (t.x * d.x + t.y * d.y) / (1.0 - m.curvature_1pm * y);
+                let lateral = n.x * d.x + n.y * d.y;
+                let model_dz = along * (m.grade - e_slope * y) - lateral * m.superelevation;
+                worst = worst.max((d.z - model_dz).abs());
+            }
+        }
+    }
+    worst
+}
+
+/// Surface vertex at lateral offset y (+ left) of a station: p = (x, y)_c + y·n, z = z_c − e·y.
+fn vertex(rp: &RoadPoint, y: f64) -> Point3<f64> {
+    let n = rp.left_normal();
+    Point3::new(
+        rp.position.x + y * n.x,
+        rp.position.y + y * n.y,
+        rp.surface_z_at(y),
+    )
 }

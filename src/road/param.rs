@@ -284,8 +284,7 @@ impl RoadDescription {
     }
 }
 
-/// Integrate ψ′ = κ(s) exactly and the position by Simpson's rule on sub-steps of at most
-/// 0.05 m (position error ≪ 1 mm over kilometres).
+/// Integrate ψ′ = κ(s) exactly, then the position from ψ ([`Centreline::from_heading`]).
 fn integrate_elements(elements: &[Element]) -> Result<Centreline, String> {
     if elements.is_empty() {
         return Err("needs at least one element".into());
@@ -324,29 +323,25 @@ fn integrate_elements(elements: &[Element]) -> Result<Centreline, String> {
             z0[i] + el.grade() * u,
         )
     };
-    let (mut s_done, mut x, mut y) = (0.0, 0.0, 0.0);
-    Centreline::resample(0.0, total, |s| {
-        let n = ((s - s_done) / 0.05).ceil().max(1.0) as usize;
-        let h = (s - s_done) / n as f64;
-        for k in 0..n {
-            let a = s_done + h * k as f64;
-            let (pa, pm, pb) = (state_at(a).0, state_at(a + 0.5 * h).0, state_at(a + h).0);
-            x += h / 6.0 * (pa.cos() + 4.0 * pm.cos() + pb.cos());
-            y += h / 6.0 * (pa.sin() + 4.0 * pm.sin() + pb.sin());
-        }
-        s_done = s;
-        let (psi, kappa, grade, z) = state_at(s);
-        Node {
-            s_m: s,
-            x_m: x,
-            y_m: y,
-            z_m: z,
-            heading_rad: psi,
-            curvature_1pm: kappa,
-            grade,
-            superelevation: 0.0,
-        }
-    })
+    Centreline::from_heading(
+        0.0,
+        total,
+        [0.0, 0.0],
+        |s| state_at(s).0,
+        |s| {
+            let (psi, kappa, grade, z) = state_at(s);
+            Node {
+                s_m: s,
+                x_m: 0.0,
+                y_m: 0.0,
+                z_m: z,
+                heading_rad: psi,
+                curvature_1pm: kappa,
+                grade,
+                superelevation: 0.0,
+            }
+        },
+    )
     .map_err(|e| e.to_string())
 }
 
