@@ -93,3 +93,62 @@ fn unknown_shipped_name_lists_the_valid_ones() {
         assert!(msg.contains(name), "{msg}");
     }
 }
+
+/// Largest |curvature| and |y| of a flat road in the manoeuvre frame over x ∈ [x0, x1].
+fn max_curvature_and_offset(r: &road::Road, x0: f64, x1: f64) -> (f64, f64) {
+    let (mut k, mut y) = (0.0f64, 0.0f64);
+    for i in 0..=(r.length_m() / 0.05) as usize {
+        let p = r.eval(i as f64 * 0.05);
+        if (x0..=x1).contains(&p.position.x) {
+            k = k.max(p.curvature_1pm.abs());
+            y = y.max(p.position.y.abs());
+        }
+    }
+    (k, y)
+}
+
+#[test]
+fn iso3888_course_has_chrono_offsets_and_the_derived_peak_curvatures() {
+    let r = road::shipped("iso3888_1").unwrap();
+    // x from −200 (run-in) to 210 (section 5 ends at 110, then 100 m run-out), b = 2.55 m.
+    assert!(
+        r.length_m() > 410.0 && r.length_m() < 412.0,
+        "{}",
+        r.length_m()
+    );
+    let start = r.eval(0.0).position;
+    let end = r.eval(r.length_m()).position;
+    assert!((start.x + 200.0).abs() < 1e-6 && (end.x - 210.0).abs() < 1e-3);
+    // roads.md §6: y_B = 5.155 m (section 3), y_C = 0.255 m (exit); κ_max 0.032 / 0.044 1/m.
+    let (k2, y_b) = max_curvature_and_offset(&r, 15.0, 45.0);
+    let (k4, _) = max_curvature_and_offset(&r, 70.0, 95.0);
+    assert!((y_b - 5.155).abs() < 1e-5, "{y_b}");
+    assert!((end.y - 0.255).abs() < 1e-6, "{}", end.y);
+    assert!(
+        (k2 - 0.032).abs() < 0.002 && (k4 - 0.044).abs() < 0.002,
+        "{k2} {k4}"
+    );
+    assert!(max_curvature_and_offset(&r, -200.0, 14.0).0 < 1e-9);
+}
+
+#[test]
+fn fhwa_lane_change_shifts_12ft_with_the_derived_peak_curvature() {
+    let r = road::shipped("fhwa_lane_change").unwrap();
+    // x from −200 to 435 (335 m hold end + 100 m run-out); 3.66 m shift over 122–183 m.
+    assert!(
+        r.length_m() > 635.0 && r.length_m() < 635.5,
+        "{}",
+        r.length_m()
+    );
+    let (k, y) = max_curvature_and_offset(&r, -200.0, 435.0);
+    assert!((y - 3.66).abs() < 1e-6, "{y}");
+    // roads.md §7: κ_max = 0.0057 1/m with the quintic transition.
+    assert!((k - 0.0057).abs() < 0.0002, "{k}");
+    let (k_before, k_after) = (
+        max_curvature_and_offset(&r, -200.0, 121.0).0,
+        max_curvature_and_offset(&r, 184.0, 435.0).0,
+    );
+    // One node step (0.5 m) from the transition ends the C2 interpolation blends in the
+    // transition's curvature (~1e-5 1/m); beyond it the straights are straight.
+    assert!(k_before < 1e-9 && k_after < 1e-9, "{k_before} {k_after}");
+}

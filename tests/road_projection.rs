@@ -12,10 +12,11 @@ fn from_json(json: &str) -> Road {
 }
 
 /// Walk a point along `road` at `step_m` with a lateral offset that swings by ±`swing_m`,
-/// feeding back the previous station like a controller would, and assert every projection
-/// lands on the true station and offset (no branch jump).
+/// feeding back the previous station like a controller would (seeded with `s0`: a global
+/// acquisition on a multi-lap road may pick any lap), and assert every projection lands on
+/// the true station and offset (no branch jump).
 fn walk_without_branch_jump(road: &Road, s0: f64, s1: f64, step_m: f64, swing_m: f64) {
-    let mut s_prev = None;
+    let mut s_prev = Some(s0);
     let mut s = s0;
     while s <= s1 {
         let rp = road.eval(s);
@@ -109,4 +110,17 @@ fn translating_the_road_by_10km_gives_identical_projections() {
     // The shifted node table itself carries rounding of ulp(10 km) ≈ 2e-12 m, i.e. ~4e-12 rad
     // of heading over a 0.5 m node step: that, not 1e-12, is the floor for the heading.
     assert!(worst_s < 1e-9 && worst_l < 1e-9 && worst_h < 1e-10);
+}
+
+#[test]
+fn projection_never_jumps_branch_at_figure_eight_crossing() {
+    let road = road::shipped("figure_eight").unwrap();
+    // Two laps; the branches cross at the origin a quarter and three quarters into each lap,
+    // at 90° (roads.md §8), where the other branch is only the lateral offset away.
+    let lap = road.length_m() / 2.0;
+    for k in [0.25, 0.75, 1.25, 1.75] {
+        let s_cross = k * lap;
+        assert!(road.eval(s_cross).position.coords.xy().norm() < 1e-6);
+        walk_without_branch_jump(&road, s_cross - 40.0, s_cross + 40.0, 0.1, 1.5);
+    }
 }
