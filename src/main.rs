@@ -14,6 +14,26 @@ struct Cli {
 enum Command {
     /// Print the version and the physics build (f64 rapier) in use.
     Info,
+    /// Road files and shipped roads.
+    Road {
+        #[command(subcommand)]
+        cmd: RoadCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum RoadCommand {
+    /// Length, minimum radius, turning, grade, superelevation, height range and attribution.
+    Inspect {
+        /// A .csv / .json road file, or a shipped road name (e.g. i84_cabbage_hill_wb).
+        road: String,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Also write the resampled centreline (0.5 m nodes) in the shared CSV layout.
+        #[arg(long, value_name = "OUT")]
+        export_csv: Option<std::path::PathBuf>,
+    },
 }
 
 fn main() -> Result<()> {
@@ -25,6 +45,17 @@ fn main() -> Result<()> {
                 env!("CARGO_PKG_VERSION")
             );
         }
+        Command::Road {
+            cmd:
+                RoadCommand::Inspect {
+                    road,
+                    json,
+                    export_csv,
+                },
+        } => print!(
+            "{}",
+            truckbench::road::inspect::inspect(&road, json, export_csv.as_deref())?
+        ),
     }
     Ok(())
 }

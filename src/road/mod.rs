@@ -4,6 +4,7 @@
 
 mod centreline;
 mod csv;
+pub mod inspect;
 pub mod lane_change;
 pub mod mesh;
 mod param;
