@@ -72,10 +72,9 @@ fn generated_tracks_have_their_designed_length_and_radius() {
         assert!((p.curvature_1pm - 1.0 / radius).abs() < 1e-9);
         // After whole laps the arc closes on its own start at (100, 0).
         let end = r.eval(r.length_m());
-        assert!(
-            (end.position.x - 100.0).abs() < 1e-5 && end.position.y.abs() < 1e-5,
-            "{end:?}"
-        );
+        let miss_m = (end.position.x - 100.0).hypot(end.position.y);
+        println!("circle R {radius} m: closure miss after 3 laps {miss_m:.1e} m");
+        assert!(miss_m < 1e-5, "{end:?}");
     }
 }
 
@@ -151,4 +150,42 @@ fn fhwa_lane_change_shifts_12ft_with_the_derived_peak_curvature() {
     // One node step (0.5 m) from the transition ends the C2 interpolation blends in the
     // transition's curvature (~1e-5 1/m); beyond it the straights are straight.
     assert!(k_before < 1e-9 && k_after < 1e-9, "{k_before} {k_after}");
+}
+
+#[test]
+fn plain_xy_circle_with_survey_noise_loads_with_its_radius() {
+    // A 200 m radius quarter circle sampled every 3 m with ±5 mm of deterministic noise
+    // (the shared files' 0.01 m rounding): the local fits must recover the radius and the
+    // heading integration must stay on the fitted points (the loader refuses > 5 cm).
+    // Measured: κ within 0.9 % at the rows but 7.3 % between them (the row headings of
+    // neighbouring fits disagree with their curvatures); at ±2 cm it is 4 % and 29 %.
+    let mut text = String::from("x,y\n");
+    let n = (200.0 * std::f64::consts::FRAC_PI_2 / 3.0) as usize;
+    for i in 0..=n {
+        let th = i as f64 * 3.0 / 200.0;
+        let (nx, ny) = (
+            0.005 * (i as f64 * 2.7).sin(),
+            0.005 * (i as f64 * 1.9).cos(),
+        );
+        text.push_str(&format!(
+            "{},{}\n",
+            200.0 * th.sin() + nx,
+            200.0 - 200.0 * th.cos() + ny
+        ));
+    }
+    let path = std::env::temp_dir().join("truckbench_road_load_plain_circle.csv");
+    std::fs::write(&path, text).unwrap();
+    let r = road::Road::from_file(&path).unwrap();
+    // Away from the ends (where the fit window is one-sided), |κ| within 10 % of 1/200.
+    let mut worst = 0.0f64;
+    for k in 0..=100 {
+        let s = 30.0 + k as f64 * (r.length_m() - 60.0) / 100.0;
+        worst = worst.max((r.eval(s).curvature_1pm * 200.0 - 1.0).abs());
+    }
+    println!(
+        "plain noisy circle: length {:.2} m, worst relative κ error {worst:.3}",
+        r.length_m()
+    );
+    assert!(worst < 0.1, "{worst}");
+    assert!((r.length_m() - 3.0 * n as f64).abs() < 1.0);
 }

@@ -159,6 +159,9 @@ fn load_shared(t: &Table) -> Result<Centreline, RoadError> {
     let e = t.column(&["superelevation"])?;
     let xy: Vec<[f64; 2]> = x.iter().zip(&y).map(|(&x, &y)| [x, y]).collect();
     t.check_samples(&xy, Some(&s))?;
+    let kappa = (0..s.len())
+        .map(|i| three_point_slope(&s, &psi, i))
+        .collect();
     heading_resample(
         t,
         &Samples {
@@ -166,6 +169,7 @@ fn load_shared(t: &Table) -> Result<Centreline, RoadError> {
             x,
             y,
             psi,
+            kappa,
             grade,
             z,
             e,
@@ -179,6 +183,8 @@ struct Samples {
     x: Vec<f64>,
     y: Vec<f64>,
     psi: Vec<f64>,
+    /// dψ/ds at the rows: the slope of the heading cubic.
+    kappa: Vec<f64>,
     grade: Vec<f64>,
     z: Vec<f64>,
     e: Vec<f64>,
@@ -189,13 +195,12 @@ struct Samples {
 /// `heading_rad` column does not describe the x, y columns.
 const MAX_ROW_DEVIATION_M: f64 = 0.05;
 
-/// Dense nodes from rows (see [`load_shared`]): heading by cubic Hermite with three-point
-/// slopes, positions integrated from it, z by cubic Hermite with slope `grade`, the rest
+/// Dense nodes from rows (see [`load_shared`]): heading by cubic Hermite with slopes
+/// `kappa`, positions integrated from it, z by cubic Hermite with slope `grade`, the rest
 /// linear. Fails naming the first row the integrated path misses by more than
 /// [`MAX_ROW_DEVIATION_M`].
 fn heading_resample(t: &Table, r: &Samples) -> Result<Centreline, RoadError> {
     let n = r.s.len();
-    let slope: Vec<f64> = (0..n).map(|i| three_point_slope(&r.s, &r.psi, i)).collect();
     let seg = |si: f64| {
         let i = r.s.partition_point(|&v| v <= si).clamp(1, n - 1) - 1;
         let h = r.s[i + 1] - r.s[i];
@@ -203,7 +208,7 @@ fn heading_resample(t: &Table, r: &Samples) -> Result<Centreline, RoadError> {
     };
     let heading = |si: f64| {
         let (i, h, u) = seg(si);
-        cubic_hermite(u, h, [r.psi[i], slope[i], r.psi[i + 1], slope[i + 1]])
+        cubic_hermite(u, h, [r.psi[i], r.kappa[i], r.psi[i + 1], r.kappa[i + 1]])
     };
     let centreline = Centreline::from_heading(
         r.s[0],
@@ -332,6 +337,7 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         x: Vec::with_capacity(n),
         y: Vec::with_capacity(n),
         psi: Vec::with_capacity(n),
+        kappa: Vec::with_capacity(n),
         grade: Vec::with_capacity(n),
         z: Vec::with_capacity(n),
         e: Vec::with_capacity(n),
@@ -358,6 +364,7 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         r.psi.push(psi);
         r.z.push(z);
         r.grade.push(grade);
+        r.kappa.push(kappa);
         r.e.push(aashto_superelevation(kappa));
     }
     // Stations: arc length of the fitted rows (chord of the smoothed points).
