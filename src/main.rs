@@ -4,7 +4,11 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "truckbench", version, about = "Benchmark harness for autonomous-truck lateral control")]
+#[command(
+    name = "truckbench",
+    version,
+    about = "Benchmark harness for autonomous-truck lateral control"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -165,8 +165,9 @@ pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution
         let dc = (-f.x * st + ct * f.y) / det;
         let ds = (-e.dp_dc.x * f.y + e.dp_dc.y * f.x) / det;
         cl.sharpness_1pm2 += dc;
-        // Keep S positive and no shorter than half the chord: Newton can overshoot far from the root.
-        cl.length_m = (cl.length_m + ds).max(0.5 * (xl * xl + yl * yl).sqrt());
+        // Keep S within [chord/2, 3·chord]: the plan is the short arc, never a winding spiral.
+        let chord = (xl * xl + yl * yl).sqrt();
+        cl.length_m = (cl.length_m + ds).clamp(0.5 * chord, 3.0 * chord);
         iterations += 1;
     }
 }

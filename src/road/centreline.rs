@@ -109,7 +109,10 @@ impl Centreline {
         for (i, w) in nodes.windows(2).enumerate() {
             let d = w[1].s_m - w[0].s_m;
             if d <= 0.0 {
-                return Err(RoadError::NonIncreasingStation { index: i + 1, s_m: w[1].s_m });
+                return Err(RoadError::NonIncreasingStation {
+                    index: i + 1,
+                    s_m: w[1].s_m,
+                });
             }
             if (d - ds_m).abs() > 1e-6 * ds_m.max(1.0) {
                 return Err(RoadError::Invalid(format!(
@@ -312,7 +315,10 @@ fn quintic_xy(a: &Node, b: &Node, h: f64, t: f64) -> (Vector2<f64>, Vector2<f64>
     let ends = |n: &Node| {
         let (s, c) = n.heading_rad.sin_cos();
         let k = n.curvature_1pm;
-        ([n.x_m, c * h, -k * s * h * h], [n.y_m, s * h, k * c * h * h])
+        (
+            [n.x_m, c * h, -k * s * h * h],
+            [n.y_m, s * h, k * c * h * h],
+        )
     };
     let ((ax, ay), (bx, by)) = (ends(a), ends(b));
     let x = quintic(ax, bx, t);
@@ -373,7 +379,11 @@ mod tests {
                 None => c.project_global(p, th),
                 Some(sp) => c.project_near(p, th, sp, 20.0),
             };
-            assert!((pr.lateral_m - off).abs() < 1e-3, "offset {} vs {off}", pr.lateral_m);
+            assert!(
+                (pr.lateral_m - off).abs() < 1e-3,
+                "offset {} vs {off}",
+                pr.lateral_m
+            );
             assert!((pr.s_m - s).abs() < 1e-2, "station {} vs {s}", pr.s_m);
             assert!(pr.heading_error_rad.abs() < 1e-6);
             s_prev = Some(pr.s_m);
