@@ -10,14 +10,14 @@ use truckbench::control::speed::{
 
 #[test]
 fn curvature_cap_slows_before_a_hairpin_within_the_deceleration_limit() {
-    // 500 m straight, 150 m of R = 100 m, straight again.
-    let road = support::roads::straight_arc_straight(500.0, 100.0, 150.0, 500.0, true);
+    // 900 m straight, 150 m of R = 100 m, straight again.
+    let road = support::roads::straight_arc_straight(900.0, 100.0, 150.0, 500.0, true);
     let cap = CurvatureCap::default();
     let prof: SpeedProfile =
         serde_json::from_str(r#"{"type": "constant", "kmh": 89, "curvature_cap": {}}"#).unwrap();
     let sched = prof.schedule(&road, Path::new(".")).unwrap();
     let v_arc = (cap.lat_accel_max_mps2 * 100.0_f64).sqrt();
-    for s in [505.0, 550.0, 640.0] {
+    for s in [905.0, 950.0, 1040.0] {
         assert!(
             sched.target_mps(s) <= v_arc + 1e-9,
             "target {} at {s} m",
@@ -26,7 +26,7 @@ fn curvature_cap_slows_before_a_hairpin_within_the_deceleration_limit() {
     }
     assert!((sched.target_mps(100.0) - 89.0 / 3.6).abs() < 1e-9);
     // Already slowing before the curve, and never faster than the deceleration limit allows.
-    assert!(sched.target_mps(480.0) < 89.0 / 3.6 - 1.0);
+    assert!(sched.target_mps(880.0) < 89.0 / 3.6 - 1.0);
     for w in sched.samples_mps().windows(2) {
         assert!(w[0] * w[0] - w[1] * w[1] <= 2.0 * cap.decel_max_mps2 * 1.0 + 1e-9);
     }
