@@ -6,7 +6,8 @@ mod support;
 use nalgebra::Point2;
 use truckbench::control::{
     ClassRanges, ClassificationConfig, Clothoid, CurvatureEstimator, LeadFilter,
-    LookaheadRateControl, RateControlConfig, SegmentClass, discrete_frechet, solve_r1,
+    LookaheadRateControl, R1_MAX_ITERATIONS, R1_MAX_TURN_RAD, RateControlConfig, SegmentClass,
+    discrete_frechet, solve_r1,
 };
 use truckbench::road::{Centreline, Node, Provenance, Road};
 
@@ -132,6 +133,35 @@ fn r1_newton_reproduces_the_published_test_vectors() {
             "heading {head} vs {head_deg}"
         );
         assert!((cl.end_point() - Point2::new(xl, yl)).norm() < 1e-6);
+    }
+}
+
+#[test]
+fn r1_rejects_unreachable_targets_within_the_iteration_budget() {
+    // Far off to the side, barely ahead, or with a huge start curvature: these must come back
+    // as not converged (the controller logs `NoConvergence`), never spin.
+    for (xl, yl, k0) in [
+        (0.05, 10.0, 0.0),
+        (0.5, -8.0, 0.0),
+        (12.0, 0.3, 50.0),
+        (1e-6, 1e6, 0.0),
+    ] {
+        let sol = solve_r1(Point2::new(xl, yl), k0).unwrap();
+        assert!(!sol.converged, "({xl}, {yl}, {k0}): {sol:?}");
+        assert!(sol.iterations <= R1_MAX_ITERATIONS);
+        assert!(sol.clothoid.max_turn_rad() > R1_MAX_TURN_RAD || sol.residual_m >= 1e-6);
+    }
+    // Every converged random highway-size case lands on its target and stays a short arc.
+    let mut rng = Rng(0x5eed);
+    for _ in 0..2000 {
+        let t = Point2::new(rng.range(0.5, 15.0), rng.range(-6.0, 6.0));
+        let k0 = rng.range(-0.05, 0.05);
+        let sol = solve_r1(t, k0).unwrap();
+        assert!(sol.iterations <= R1_MAX_ITERATIONS);
+        if sol.converged {
+            assert!((sol.clothoid.end_point() - t).norm() < 1e-6);
+            assert!(sol.clothoid.max_turn_rad() <= R1_MAX_TURN_RAD);
+        }
     }
 }
 

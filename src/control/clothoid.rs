@@ -41,6 +41,19 @@ struct EndPoint {
 }
 
 impl Clothoid {
+    /// Largest |θ(σ)| over [0, S]: at an end or at the curvature zero σ = −κ0/c.
+    pub fn max_turn_rad(&self) -> f64 {
+        let s = self.length_m;
+        let mut m = self.theta(s).abs();
+        if self.sharpness_1pm2 != 0.0 {
+            let vertex = -self.kappa0_1pm / self.sharpness_1pm2;
+            if vertex > 0.0 && vertex < s {
+                m = m.max(self.theta(vertex).abs());
+            }
+        }
+        m
+    }
+
     /// Heading θ(σ) relative to the start heading.
     pub fn theta(&self, sigma_m: f64) -> f64 {
         self.kappa0_1pm * sigma_m + 0.5 * self.sharpness_1pm2 * sigma_m * sigma_m
@@ -60,7 +73,9 @@ impl Clothoid {
     fn end_with_jacobian(&self) -> EndPoint {
         let s = self.length_m;
         let max_rate = self.kappa0_1pm.abs().max(self.curvature_at(s).abs());
-        let panels = 1 + (max_rate * s / 4.0) as usize;
+        // Hard cap: a diverging Newton iterate (|c| → 1e10) must not cost 1e10 panels; plans
+        // that turn more than R1_MAX_TURN_RAD are rejected before they are integrated.
+        let panels = 1 + ((max_rate * s / 4.0) as usize).min(MAX_PANELS);
         let h = s / panels as f64;
         let mut p = Vector2::zeros();
         let mut dp_dc = Vector2::zeros();
@@ -124,10 +139,17 @@ pub struct ClothoidSolution {
 pub const R1_TOLERANCE_M: f64 = 1e-6;
 /// Iteration budget (§3.1).
 pub const R1_MAX_ITERATIONS: usize = 10;
+/// Largest heading change anywhere along an R1 plan, rad. A lookahead point within 15 m of a
+/// highway vehicle never needs a half turn; an iterate that winds further is diverging, and
+/// the solve stops there as not converged (§3.1 [ENG]).
+pub const R1_MAX_TURN_RAD: f64 = std::f64::consts::PI;
+/// Panel cap of the end-point quadrature (4 rad of turning per panel covers R1_MAX_TURN_RAD).
+const MAX_PANELS: usize = 16;
 
 /// R1: with κ0 fixed, find sharpness c and length S so the clothoid ends at `target`
 /// (tracking-point frame). Newton on (c, S) with the analytic Jacobian, started from the
-/// small-angle cubic. Returns `None` when the target is not ahead (x ≤ 0).
+/// small-angle cubic. Returns `None` when the target is not ahead (x ≤ 0). At most
+/// [`R1_MAX_ITERATIONS`] iterations of bounded cost: never an endless loop.
 pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution> {
     let (xl, yl) = (target.x, target.y);
     if !(xl > 0.0 && xl.is_finite() && yl.is_finite() && kappa0_1pm.is_finite()) {
@@ -140,6 +162,15 @@ pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution
     };
     let mut iterations = 0;
     loop {
+        if !(cl.max_turn_rad() <= R1_MAX_TURN_RAD) {
+            // Diverged (or NaN): give up now, the caller records `NoConvergence`.
+            return Some(ClothoidSolution {
+                clothoid: cl,
+                iterations,
+                residual_m: f64::INFINITY,
+                converged: false,
+            });
+        }
         let e = cl.end_with_jacobian();
         let f = e.p - target.coords;
         let residual_m = f.norm();

@@ -27,7 +27,9 @@ pub use baselines::{
 pub use classify::{
     ClassRanges, ClassificationConfig, CurvatureEstimator, OfflineClasses, SegmentClassifier,
 };
-pub use clothoid::{Clothoid, ClothoidSolution, R1_MAX_ITERATIONS, R1_TOLERANCE_M, solve_r1};
+pub use clothoid::{
+    Clothoid, ClothoidSolution, R1_MAX_ITERATIONS, R1_MAX_TURN_RAD, R1_TOLERANCE_M, solve_r1,
+};
 pub use clothoid_controller::{
     CandidateConfig, ClothoidConfig, ClothoidController, ClothoidLimits, FallbackLookahead,
     FrechetConfig, Kappa0Source, LeadConfig, RankingWeights, TangentialCheckConfig,
