@@ -84,23 +84,40 @@ fn pure_pursuit_and_stanley_settle_from_offset() {
     }
 }
 
-fn circle_rms(cfg: &ControllerConfig, trailer: bool) -> f64 {
-    let r = 300.0;
+const CIRCLE_RADIUS_M: f64 = 300.0;
+
+/// Steady-state RMS lateral offset on a 300 m circle at 25 m/s: (tracking point, steer axle).
+fn circle_rms(cfg: &ControllerConfig, trailer: bool) -> (f64, f64) {
+    let r = CIRCLE_RADIUS_M;
     let road = roads::circle(r, 1.0);
     let tp = cfg.tracking_point();
-    let mut plant = Plant::tractor(Point2::new(0.0, 0.0), 0.0, 25.0, 0.0);
+    // Rear axle on the circle 10 m past its start, on the tangent: every tracking point starts
+    // on the lap, never behind s = 0 (where the nearest path point is the end of the closed lap).
+    let th = 10.0 / r;
+    let rear = Point2::new(r * th.sin(), r * (1.0 - th.cos()));
+    let wheelbase = 3.5;
+    let steer_axle = rear + nalgebra::Vector2::new(th.cos(), th.sin()) * wheelbase;
+    let mut plant = Plant::tractor(steer_axle, th, 25.0, 0.0);
     if trailer {
         plant = plant.with_trailer();
     }
     let mut c = build(cfg, &plant);
     let log = run(c.as_mut(), tp, &mut plant, &road, 60.0);
+    assert!(
+        log.iter().all(|s| s.station_m < 0.9 * road.length_m()),
+        "tracking point localised near the lap end"
+    );
     // Steady state: after the entry transient, before the end of the lap.
-    rms(log.iter().filter(|s| s.time_s > 15.0).map(|s| s.lateral_m))
+    let steady = || log.iter().filter(|s| s.time_s > 15.0);
+    (
+        rms(steady().map(|s| s.lateral_m)),
+        rms(steady().map(|s| s.steer_axle_lateral_m)),
+    )
 }
 
 #[test]
 fn clothoid_tracks_a_300_m_circle_at_25_mps() {
-    let e = circle_rms(
+    let (e, _) = circle_rms(
         &ControllerConfig::Clothoid(ClothoidConfig::default()),
         false,
     );
@@ -114,21 +131,32 @@ fn clothoid_tracks_the_circle_at_the_hitch_of_a_tractor_trailer() {
         tracking_point: TrackingPoint::Hitch,
         ..ClothoidConfig::default()
     };
-    let e = circle_rms(&ControllerConfig::Clothoid(cfg), true);
+    let (e, _) = circle_rms(&ControllerConfig::Clothoid(cfg), true);
     println!("clothoid hitch circle RMS {e:.4} m");
     assert!(e < 0.02, "RMS CTE {e} m");
 }
 
 #[test]
 fn baselines_track_the_circle_loosely() {
-    let pp = circle_rms(
+    let (pp, pp_steer) = circle_rms(
         &ControllerConfig::PurePursuit(PurePursuitConfig::default()),
         false,
     );
-    let st = circle_rms(&ControllerConfig::Stanley(StanleyConfig::default()), false);
-    println!("pure pursuit circle RMS {pp:.4} m, Stanley {st:.4} m");
-    assert!(pp < 0.35, "pure pursuit RMS {pp}");
-    assert!(st < 0.10, "Stanley RMS {st}");
+    let (st, _) = circle_rms(&ControllerConfig::Stanley(StanleyConfig::default()), false);
+    println!(
+        "pure pursuit circle RMS {pp:.4} m (rear axle), {pp_steer:.4} m (steer axle); Stanley {st:.4} m"
+    );
+    // Kinematic plant: pure pursuit's rear-axle arc through a point on the circle is the circle
+    // itself, so the rear axle has no steady error and the steer axle runs on the circle of radius
+    // √(R² + L²), outside by ≈ L²/(2R) = 2.04 cm. (L_d²/(2R) = 0.24 m would be the tangent-line
+    // offset at the lookahead; corner cutting needs tyre slip or a curvature change.)
+    let outside = (CIRCLE_RADIUS_M.powi(2) + 3.5_f64.powi(2)).sqrt() - CIRCLE_RADIUS_M;
+    assert!(pp < 0.05, "pure pursuit RMS {pp}");
+    assert!(
+        (pp_steer - outside).abs() < 0.003,
+        "pure pursuit steer-axle RMS {pp_steer} m, kinematic {outside} m"
+    );
+    assert!(st < 0.05, "Stanley RMS {st}");
 }
 
 #[test]

@@ -170,6 +170,12 @@ pub struct ClothoidLimits {
     pub jerk_max_mps3: f64,
     /// a_y,max in |κ0 + c·S| ≤ a_y,max/v², 0.5 g (§9, the paper's envelope [PUB]).
     pub lat_accel_max_mps2: f64,
+    /// Anti-windup of the commanded-curvature state [ENG, issue #4]: it stays within
+    /// unwind_fraction·c_max·S of the path curvature between s_c and the lookahead point.
+    /// 0.5: a plan with |c| ≤ c_max can build and unwind again at most c_max·S/2 within its
+    /// length S; holding more, the vehicle cannot straighten before the lookahead point.
+    /// Measured (kinematic plant, 1 m offset, 25 m/s): overshoot 0.49 m without, 0.04 m with.
+    pub unwind_fraction: f64,
 }
 
 impl Default for ClothoidLimits {
@@ -177,6 +183,7 @@ impl Default for ClothoidLimits {
         Self {
             jerk_max_mps3: 5.0,
             lat_accel_max_mps2: 0.5 * 9.80665,
+            unwind_fraction: 0.5,
         }
     }
 }
@@ -295,8 +302,22 @@ impl ClothoidConfig {
         positive(
             "clothoid_limits.lat_accel_max_mps2",
             self.clothoid_limits.lat_accel_max_mps2,
+        )?;
+        positive(
+            "clothoid_limits.unwind_fraction",
+            self.clothoid_limits.unwind_fraction,
         )
     }
+}
+
+/// Smallest and largest path curvature between s and s + length (five samples; highway
+/// curvature varies over tens of metres, the lookahead is ≤ 13.5 m).
+fn path_curvature_span(road: &crate::road::Road, s_m: f64, length_m: f64) -> (f64, f64) {
+    (0..5)
+        .map(|k| road.eval(s_m + length_m * k as f64 / 4.0).curvature_1pm)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
+            (lo.min(k), hi.max(k))
+        })
 }
 
 /// One evaluated candidate.
@@ -444,20 +465,26 @@ impl ClothoidController {
             reject(self, RejectReason::NoConvergence);
             return None;
         };
-        let mut cl = sol.clothoid;
-        let s_len = cl.length_m;
+        // The checks judge the plan that lands on the candidate point; the §9 bounds then
+        // saturate what is commanded (a saturated plan misses the point, so its end tangent
+        // says nothing about the path there).
+        let geo = sol.clothoid;
+        let s_len = geo.length_m;
         let c_lo = ((-kappa_end_max - kappa0) / s_len).max(-sharpness_max);
         let c_hi = ((kappa_end_max - kappa0) / s_len).min(sharpness_max);
-        cl.sharpness_1pm2 = if c_lo <= c_hi {
-            cl.sharpness_1pm2.clamp(c_lo, c_hi)
-        } else {
-            0.0
+        let commanded = Clothoid {
+            sharpness_1pm2: if c_lo <= c_hi {
+                geo.sharpness_1pm2.clamp(c_lo, c_hi)
+            } else {
+                0.0
+            },
+            ..geo
         };
         let mut survives = true;
         let mut cost = self.cfg.ranking.lookahead_per_m
             * (lookahead_m - self.prev_lookahead_m.unwrap_or(lookahead_m)).abs();
         if self.cfg.tangential_check.enabled {
-            let mismatch = wrap_angle(cl.theta(s_len) - (th_path - psi)).abs();
+            let mismatch = wrap_angle(geo.theta(s_len) - (th_path - psi)).abs();
             cost += self.cfg.ranking.tangent_per_rad * mismatch;
             if mismatch > self.cfg.tangential_check.tolerance_rad {
                 reject(
@@ -476,7 +503,7 @@ impl ClothoidController {
             self.cand_path
                 .extend_from_slice(&self.path_buf[..n.min(self.path_buf.len())]);
             self.cand_path.push(pl);
-            cl.sample_into(step, obs.position, psi, &mut self.plan_buf);
+            geo.sample_into(step, obs.position, psi, &mut self.plan_buf);
             let excess = self.frechet.distance(&self.plan_buf, &self.cand_path) - cte_m.abs();
             cost += self.cfg.ranking.frechet_per_m * excess.max(0.0);
             if excess > self.cfg.frechet.max_excess_m {
@@ -487,7 +514,7 @@ impl ClothoidController {
         Some((
             Candidate {
                 lookahead_m,
-                clothoid: cl,
+                clothoid: commanded,
                 target_world: [pl.x, pl.y],
                 cost,
             },
@@ -569,12 +596,19 @@ impl LateralController for ClothoidController {
         let (out, steer_sat, rate_sat) =
             self.saturation
                 .apply(delta, obs.steer_measured_rad, CONTROL_PERIOD_S);
-        // Anti-windup of the curvature-rate integrator: never hold more curvature than the angle limit gives.
+        // Anti-windup of the curvature-rate integrator: never hold more curvature than the angle
+        // limit gives, nor more than the sharpness bound can unwind within the plan.
         let kappa_reach = self
             .map
             .curvature_for(&point, v, self.cfg.limits.max_steer_rad)
             .abs();
-        self.kappa_state_1pm = Some(kappa_cmd.clamp(-kappa_reach, kappa_reach));
+        let mut kappa_state = kappa_cmd;
+        if let Some(c) = chosen {
+            let (lo, hi) = path_curvature_span(obs.road, s_c, c.lookahead_m);
+            let w = self.cfg.clothoid_limits.unwind_fraction * sharpness_max * c.clothoid.length_m;
+            kappa_state = kappa_state.clamp(lo - w, hi + w);
+        }
+        self.kappa_state_1pm = Some(kappa_state.clamp(-kappa_reach, kappa_reach));
 
         let it = &mut self.internals;
         it.cte_m = Some(cte_m);

@@ -186,6 +186,8 @@ pub struct Sample {
     pub station_m: f64,
     /// Tracking-point lateral offset, + left of the path.
     pub lateral_m: f64,
+    /// Steer-axle lateral offset, + left: the paper's reporting point, common to all controllers.
+    pub steer_axle_lateral_m: f64,
     pub steer_cmd_rad: f64,
     pub steer_rad: f64,
     pub internals: ControllerInternals,
@@ -201,6 +203,7 @@ pub fn run(
 ) -> Vec<Sample> {
     let mut log = Vec::new();
     let mut s_prev = None;
+    let mut s_prev_steer = None;
     let steps = (duration_s / 0.01).round() as usize;
     for _ in 0..steps {
         let (p, course) = plant.point(&tp);
@@ -220,10 +223,14 @@ pub fn run(
         let cmd = ctrl.step(&obs).unwrap();
         let pr = road.project(p, course, s_prev, 20.0);
         s_prev = Some(pr.s_m);
+        let (sa, sa_course) = plant.point(&TrackingPoint::SteerAxle);
+        let pr_steer = road.project(sa, sa_course, s_prev_steer, 20.0);
+        s_prev_steer = Some(pr_steer.s_m);
         log.push(Sample {
             time_s: plant.time_s,
             station_m: pr.s_m,
             lateral_m: pr.lateral_m,
+            steer_axle_lateral_m: pr_steer.lateral_m,
             steer_cmd_rad: cmd,
             steer_rad: plant.actuator.steer_rad,
             internals: ctrl.internals().clone(),
