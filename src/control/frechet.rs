@@ -24,15 +24,20 @@ impl DiscreteFrechet {
             acc = acc.max(d2(&u[0], vj));
             self.row.push(acc);
         }
+        // Plain comparisons instead of f64::min/max: squared distances of finite points are
+        // never NaN, and this keeps the serial chain along a row to bare minsd/maxsd.
+        let min = |a: f64, b: f64| if a < b { a } else { b };
+        let max = |a: f64, b: f64| if a > b { a } else { b };
         for ui in &u[1..] {
-            // `diag` holds ca(i−1, j−1) while row[j] still holds ca(i−1, j).
+            // `diag` holds ca(i−1, j−1) while `left` holds ca(i, j−1).
             let mut diag = self.row[0];
-            self.row[0] = diag.max(d2(ui, &v[0]));
-            for (j, vj) in v.iter().enumerate().skip(1) {
-                let up = self.row[j];
-                let best = up.min(diag).min(self.row[j - 1]);
+            let mut left = max(diag, d2(ui, &v[0]));
+            self.row[0] = left;
+            for (cell, vj) in self.row[1..].iter_mut().zip(&v[1..]) {
+                let up = *cell;
+                left = max(min(min(up, diag), left), d2(ui, vj));
                 diag = up;
-                self.row[j] = best.max(d2(ui, vj));
+                *cell = left;
             }
         }
         self.row[v.len() - 1].sqrt()
