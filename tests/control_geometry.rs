@@ -85,6 +85,24 @@ fn sampled_clothoid_ends_on_its_end_point() {
     assert_eq!(pts.len(), 51);
     let (last, end) = (pts[pts.len() - 1], cl.end_point());
     assert!((last - end).norm() < 1e-9, "{last} vs {end}");
+    // Every sample of a strongly turning arc (whole steps only) is the end point of its prefix.
+    let tight = Clothoid {
+        kappa0_1pm: 0.2,
+        sharpness_1pm2: 0.05,
+        length_m: 10.0,
+    };
+    tight.sample_into(0.25, Point2::new(3.0, -2.0), 0.7, &mut pts);
+    assert_eq!(pts.len(), 41);
+    let (sh, ch) = 0.7_f64.sin_cos();
+    for (k, p) in pts.iter().enumerate().skip(1) {
+        let e = Clothoid {
+            length_m: 0.25 * k as f64,
+            ..tight
+        }
+        .end_point();
+        let w = Point2::new(3.0 + ch * e.x - sh * e.y, -2.0 + sh * e.x + ch * e.y);
+        assert!((p - w).norm() < 1e-9, "sample {k}: {p} vs {w}");
+    }
 }
 
 #[test]

@@ -109,16 +109,43 @@ impl Clothoid {
             |v: Vector2<f64>| origin + Vector2::new(ch * v.x - sh * v.y, sh * v.x + ch * v.y);
         let mut local = Vector2::zeros();
         out.push(origin);
-        let mut a = 0.0;
-        while a < self.length_m - 1e-9 {
-            let b = (a + step_m).min(self.length_m);
-            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-            for (&x, &w) in GL3_X.iter().zip(GL3_W.iter()) {
-                let (sn, cs) = self.theta(mid + half * x).sin_cos();
-                local += Vector2::new(cs, sn) * (w * half);
+        let s_len = self.length_m;
+        let steps = ((s_len - 1e-9) / step_m).ceil().max(0.0) as usize;
+        // Full steps: node j of step k sits at σ = k·h + o_j, so e^{iθ} advances by a phasor w
+        // that itself turns by e^{i·c·h²} per step (θ is quadratic): 7 sin_cos per call
+        // instead of 3 per step, same 3-point Gauss rule.
+        let half = 0.5 * step_m;
+        let phasor = |t: f64| {
+            let (sn, cs) = t.sin_cos();
+            (cs, sn)
+        };
+        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+        let turn = phasor(self.sharpness_1pm2 * step_m * step_m);
+        let mut nodes = GL3_X.map(|x| {
+            let o = half * (1.0 + x);
+            (
+                phasor(self.theta(o)),
+                phasor(self.theta(o + step_m) - self.theta(o)),
+            )
+        });
+        for k in 0..steps {
+            let a = k as f64 * step_m;
+            let b = (a + step_m).min(s_len);
+            if b - a < step_m - 1e-12 {
+                // The last, partial step: direct evaluation.
+                let (mid, h) = (0.5 * (a + b), 0.5 * (b - a));
+                for (&x, &w) in GL3_X.iter().zip(GL3_W.iter()) {
+                    let (sn, cs) = self.theta(mid + h * x).sin_cos();
+                    local += Vector2::new(cs, sn) * (w * h);
+                }
+            } else {
+                for ((z, dz), &w) in nodes.iter_mut().zip(GL3_W.iter()) {
+                    local += Vector2::new(z.0, z.1) * (w * half);
+                    *z = mul(*z, *dz);
+                    *dz = mul(*dz, turn);
+                }
             }
             out.push(to_world(local));
-            a = b;
         }
     }
 }
