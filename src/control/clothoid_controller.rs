@@ -22,6 +22,8 @@ pub enum Kappa0Source {
     /// The previous commanded curvature (f_P⁻¹(δ_meas) on the first step): κ_{k+1} = κ_k + c·v·τ_p,
     /// the curvature-rate law of §3.3. Default [ENG]: taking κ0 from δ_meas and then lead-filtering
     /// δ closes a positive loop around the steer actuator, unstable for actuator lag < τ_z − τ_p.
+    /// Measured (kinematic plant, 0.1 s lag, 1 m offset at 25 m/s): this source 0.04 m
+    /// overshoot; `yaw_rate` or `measured_steer` with τ_p = 0.1 s and the lead off, 2.7 m.
     #[default]
     Commanded,
     /// f_P⁻¹(v, δ_meas) through the curvature map (§3.1 first option).
