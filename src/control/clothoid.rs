@@ -41,6 +41,19 @@ struct EndPoint {
 }
 
 impl Clothoid {
+    /// Largest |θ(σ)| over [0, S]: at an end or at the curvature zero σ = −κ0/c.
+    pub fn max_turn_rad(&self) -> f64 {
+        let s = self.length_m;
+        let mut m = self.theta(s).abs();
+        if self.sharpness_1pm2 != 0.0 {
+            let vertex = -self.kappa0_1pm / self.sharpness_1pm2;
+            if vertex > 0.0 && vertex < s {
+                m = m.max(self.theta(vertex).abs());
+            }
+        }
+        m
+    }
+
     /// Heading θ(σ) relative to the start heading.
     pub fn theta(&self, sigma_m: f64) -> f64 {
         self.kappa0_1pm * sigma_m + 0.5 * self.sharpness_1pm2 * sigma_m * sigma_m
@@ -60,7 +73,9 @@ impl Clothoid {
     fn end_with_jacobian(&self) -> EndPoint {
         let s = self.length_m;
         let max_rate = self.kappa0_1pm.abs().max(self.curvature_at(s).abs());
-        let panels = 1 + (max_rate * s / 4.0) as usize;
+        // Hard cap: a diverging Newton iterate (|c| → 1e10) must not cost 1e10 panels; plans
+        // that turn more than R1_MAX_TURN_RAD are rejected before they are integrated.
+        let panels = 1 + ((max_rate * s / 4.0) as usize).min(MAX_PANELS);
         let h = s / panels as f64;
         let mut p = Vector2::zeros();
         let mut dp_dc = Vector2::zeros();
@@ -94,16 +109,43 @@ impl Clothoid {
             |v: Vector2<f64>| origin + Vector2::new(ch * v.x - sh * v.y, sh * v.x + ch * v.y);
         let mut local = Vector2::zeros();
         out.push(origin);
-        let mut a = 0.0;
-        while a < self.length_m - 1e-9 {
-            let b = (a + step_m).min(self.length_m);
-            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-            for (&x, &w) in GL3_X.iter().zip(GL3_W.iter()) {
-                let (sn, cs) = self.theta(mid + half * x).sin_cos();
-                local += Vector2::new(cs, sn) * (w * half);
+        let s_len = self.length_m;
+        let steps = ((s_len - 1e-9) / step_m).ceil().max(0.0) as usize;
+        // Full steps: node j of step k sits at σ = k·h + o_j, so e^{iθ} advances by a phasor w
+        // that itself turns by e^{i·c·h²} per step (θ is quadratic): 7 sin_cos per call
+        // instead of 3 per step, same 3-point Gauss rule.
+        let half = 0.5 * step_m;
+        let phasor = |t: f64| {
+            let (sn, cs) = t.sin_cos();
+            (cs, sn)
+        };
+        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+        let turn = phasor(self.sharpness_1pm2 * step_m * step_m);
+        let mut nodes = GL3_X.map(|x| {
+            let o = half * (1.0 + x);
+            (
+                phasor(self.theta(o)),
+                phasor(self.theta(o + step_m) - self.theta(o)),
+            )
+        });
+        for k in 0..steps {
+            let a = k as f64 * step_m;
+            let b = (a + step_m).min(s_len);
+            if b - a < step_m - 1e-12 {
+                // The last, partial step: direct evaluation.
+                let (mid, h) = (0.5 * (a + b), 0.5 * (b - a));
+                for (&x, &w) in GL3_X.iter().zip(GL3_W.iter()) {
+                    let (sn, cs) = self.theta(mid + h * x).sin_cos();
+                    local += Vector2::new(cs, sn) * (w * h);
+                }
+            } else {
+                for ((z, dz), &w) in nodes.iter_mut().zip(GL3_W.iter()) {
+                    local += Vector2::new(z.0, z.1) * (w * half);
+                    *z = mul(*z, *dz);
+                    *dz = mul(*dz, turn);
+                }
             }
             out.push(to_world(local));
-            a = b;
         }
     }
 }
@@ -124,10 +166,17 @@ pub struct ClothoidSolution {
 pub const R1_TOLERANCE_M: f64 = 1e-6;
 /// Iteration budget (§3.1).
 pub const R1_MAX_ITERATIONS: usize = 10;
+/// Largest heading change anywhere along an R1 plan, rad. A lookahead point within 15 m of a
+/// highway vehicle never needs a half turn; an iterate that winds further is diverging, and
+/// the solve stops there as not converged (§3.1 [ENG]).
+pub const R1_MAX_TURN_RAD: f64 = std::f64::consts::PI;
+/// Panel cap of the end-point quadrature (4 rad of turning per panel covers R1_MAX_TURN_RAD).
+const MAX_PANELS: usize = 16;
 
 /// R1: with κ0 fixed, find sharpness c and length S so the clothoid ends at `target`
 /// (tracking-point frame). Newton on (c, S) with the analytic Jacobian, started from the
-/// small-angle cubic. Returns `None` when the target is not ahead (x ≤ 0).
+/// small-angle cubic. Returns `None` when the target is not ahead (x ≤ 0). At most
+/// [`R1_MAX_ITERATIONS`] iterations of bounded cost: never an endless loop.
 pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution> {
     let (xl, yl) = (target.x, target.y);
     if !(xl > 0.0 && xl.is_finite() && yl.is_finite() && kappa0_1pm.is_finite()) {
@@ -140,6 +189,15 @@ pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution
     };
     let mut iterations = 0;
     loop {
+        if !(cl.max_turn_rad() <= R1_MAX_TURN_RAD) {
+            // Diverged (or NaN): give up now, the caller records `NoConvergence`.
+            return Some(ClothoidSolution {
+                clothoid: cl,
+                iterations,
+                residual_m: f64::INFINITY,
+                converged: false,
+            });
+        }
         let e = cl.end_with_jacobian();
         let f = e.p - target.coords;
         let residual_m = f.norm();
@@ -165,8 +223,9 @@ pub fn solve_r1(target: Point2<f64>, kappa0_1pm: f64) -> Option<ClothoidSolution
         let dc = (-f.x * st + ct * f.y) / det;
         let ds = (-e.dp_dc.x * f.y + e.dp_dc.y * f.x) / det;
         cl.sharpness_1pm2 += dc;
-        // Keep S positive and no shorter than half the chord: Newton can overshoot far from the root.
-        cl.length_m = (cl.length_m + ds).max(0.5 * (xl * xl + yl * yl).sqrt());
+        // Keep S within [chord/2, 3·chord]: the plan is the short arc, never a winding spiral.
+        let chord = (xl * xl + yl * yl).sqrt();
+        cl.length_m = (cl.length_m + ds).clamp(0.5 * chord, 3.0 * chord);
         iterations += 1;
     }
 }
