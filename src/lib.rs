@@ -3,6 +3,7 @@
 //! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] →
 //! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
 
-pub mod road;
 pub mod control;
+pub mod lut;
+pub mod road;
 pub mod sim;
