@@ -5,5 +5,8 @@
 
 pub mod control;
 pub mod lut;
+pub mod metrics;
+pub mod report;
 pub mod road;
 pub mod sim;
+pub mod vehicle;
