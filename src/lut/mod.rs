@@ -18,11 +18,15 @@
 //! `tests/lut_honesty.rs` rebuilds cells of the committed tables and fails when the physics has
 //! moved, so a stale table cannot pass CI.
 
+mod build;
 pub mod fit;
+mod inverse;
 mod plot;
 mod procedure;
 mod table;
 
+pub use build::{BuildOptions, build_cell, build_table, default_output_path, tracking_points};
+pub use inverse::LutMap;
 pub use plot::plot_table;
 pub use procedure::{DEFAULT_SPEEDS_KMH, DEFAULT_STEER_DEG, G_MPS2, Grid, Procedure};
 pub use table::{
@@ -63,6 +67,12 @@ pub enum LutError {
     },
     #[error("{flag}: {message}")]
     Grid { flag: String, message: String },
+    #[error("vehicle: {0}")]
+    Vehicle(#[from] crate::vehicle::VehicleError),
+    #[error("speed control: {0}")]
+    Control(#[from] crate::control::ControlError),
+    #[error("road: {0}")]
+    Road(#[from] crate::road::RoadError),
     #[error("tracking point {point} is not in this table (it has: {available})")]
     UnsupportedPoint { point: String, available: String },
     #[error("--jobs: {0}")]

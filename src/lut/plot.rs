@@ -54,6 +54,7 @@ fn draw(table: &LutTable, panels: &[(usize, &str)], path: &Path) -> Result<(), L
         path: path.to_path_buf(),
         message: e.to_string(),
     };
+    crate::report::plots::ensure_font().map_err(|e| err(&e))?;
     let cols = if panels.len() > 3 { 3 } else { panels.len() };
     let rows = panels.len().div_ceil(cols);
     let root =

@@ -150,10 +150,13 @@ impl Cell {
         !self.flags.contains(&CellFlag::Unconverged) && !self.flags.contains(&CellFlag::Diverged)
     }
 
-    /// The curvature of point `index` if the cell and that point's fit are clean.
+    /// The curvature of point `index` if the run is steady and the fit is a circle. A
+    /// cross-check disagreement is flagged but does not reject the fit (controller.md §7.3 item 3:
+    /// reject on the residual, flag on the cross-check).
     pub fn trusted_curvature(&self, index: usize) -> Option<f64> {
         let p = self.points.get(index)?;
-        if !self.is_steady() || !p.flags.is_empty() {
+        let rejected = p.flags.iter().any(|f| *f != PointFlag::CrossCheck);
+        if !self.is_steady() || rejected {
             return None;
         }
         p.curvature_1pm
@@ -186,7 +189,10 @@ impl LutTable {
     /// Read a table and refuse it unless it was built from exactly this vehicle file.
     pub fn load_for_vehicle(path: &Path, vehicle_file: &Path) -> Result<Self, LutError> {
         let table = Self::load(path)?;
-        if sha256_file(vehicle_file)? != table.vehicle_sha256 {
+        let params = crate::vehicle::VehicleParams::from_file(vehicle_file)?;
+        if sha256_file(vehicle_file)? != table.vehicle_sha256
+            || super::build::params_sha256(&params)? != table.params_sha256
+        {
             return Err(LutError::Stale {
                 table: path.to_path_buf(),
                 vehicle: vehicle_file.to_path_buf(),

@@ -233,8 +233,8 @@ pub fn plot_published_vs_simulated(
     )
 }
 
-/// Register the embedded font once per process.
-fn ensure_font() -> Result<(), ReportError> {
+/// Register the embedded font once per process (also used by `lut plot`).
+pub(crate) fn ensure_font() -> Result<(), ReportError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()

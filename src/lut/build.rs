@@ -1,0 +1,600 @@
+//! `lut build`: the steady-state runs (controller.md §7.3 item 2) and their circle fits (item 3).
+//!
+//! Each cell: the plant starts at the cell speed heading +x on the flat pad, runs straight for
+//! `settle_s`, ramps the steer command to δ over `ramp_s`, and holds it with the project's speed
+//! controller until the yaw rates of tractor and trailer change less than 0.1 °/s over 2 s (and at
+//! least 15 s after the ramp; after `timeout_s` the cell is flagged unconverged and logged anyway).
+//! Then every tracking point's path is logged at 100 Hz for 60° of turn or `log_max_s`, whichever
+//! comes first, and fitted (Taubin seed, geometric Levenberg–Marquardt on centred data).
+//!
+//! Only the positive side is run; odd symmetry is checked by mirroring three cells (lowest,
+//! middle and highest speed, middle steer of each row), reported in `symmetry_checks`.
+//! Cells are independent and each is deterministic, so results do not depend on `--jobs`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::{Point2, Point3};
+use rayon::prelude::*;
+
+use crate::control::speed::{LongitudinalParams, SpeedControlConfig, SpeedController};
+use crate::road::mesh::RoadMesh;
+use crate::vehicle::{
+    BodyState, Plant, PlantConfig, StartPose, VehicleError, VehicleParams, VehicleState,
+};
+
+use super::LutError;
+use super::fit;
+use super::procedure::{Grid, Procedure};
+use super::table::{
+    Cell, CellFlag, FORMAT, LutTable, Measured, PointFlag, PointResult, PointSpec, SpeedRow,
+    SymmetryCheck, sha256_file,
+};
+
+/// Spacing of the recorded tractor-centreline points (brief: every 0.5 m to the drive axle).
+const CENTRELINE_SPACING_M: f64 = 0.5;
+
+/// Everything `lut build` takes from the command line.
+#[derive(Debug, Clone)]
+pub struct BuildOptions {
+    pub vehicle: PathBuf,
+    /// Default: the vehicle path with `.json` replaced by `.lut.json` ([`default_output_path`]).
+    pub out: Option<PathBuf>,
+    pub speeds_kmh: Vec<f64>,
+    pub steer_deg: Vec<f64>,
+    /// Worker threads; default all cores.
+    pub jobs: Option<usize>,
+    pub progress: bool,
+    pub procedure: Procedure,
+}
+
+/// `vehicles/x.json` → `vehicles/x.lut.json`.
+pub fn default_output_path(vehicle: &Path) -> PathBuf {
+    let stem = vehicle
+        .file_stem()
+        .map_or_else(|| "vehicle".into(), |s| s.to_string_lossy().into_owned());
+    vehicle.with_file_name(format!("{stem}.lut.json"))
+}
+
+/// Where a tracking point sits, for reading it out of [`VehicleState`].
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    SteerAxle,
+    Centreline(f64),
+    DriveAxle,
+    Hitch,
+    TrailerCg,
+    TrailerAxle,
+}
+
+/// The recorded points of a vehicle: steer axle, every 0.5 m to the drive axle, and hitch,
+/// trailer CG and trailer axle if it has a trailer.
+pub fn tracking_points(params: &VehicleParams) -> Vec<PointSpec> {
+    sources(params).into_iter().map(|(spec, _)| spec).collect()
+}
+
+fn sources(params: &VehicleParams) -> Vec<(PointSpec, Source)> {
+    let l = params.wheelbase_m();
+    let spec = |name: String, x: Option<f64>| PointSpec {
+        name,
+        behind_steer_axle_m: x,
+    };
+    let mut out = vec![(spec("steer_axle".into(), Some(0.0)), Source::SteerAxle)];
+    let mut k = 1;
+    while (k as f64) * CENTRELINE_SPACING_M < l - 1e-9 {
+        let x = k as f64 * CENTRELINE_SPACING_M;
+        out.push((
+            spec(format!("centreline_{x:.1}"), Some(x)),
+            Source::Centreline(x),
+        ));
+        k += 1;
+    }
+    out.push((spec("drive_axle".into(), Some(l)), Source::DriveAxle));
+    if params.has_trailer() {
+        out.push((spec("hitch".into(), None), Source::Hitch));
+        out.push((spec("trailer_cg".into(), None), Source::TrailerCg));
+        out.push((spec("trailer_axle".into(), None), Source::TrailerAxle));
+    }
+    out
+}
+
+impl Source {
+    /// World position, and the body whose yaw rate carries the point (for r/|v_P|).
+    fn read<'a>(&self, s: &'a VehicleState) -> Option<(Point3<f64>, &'a BodyState)> {
+        match *self {
+            Source::SteerAxle => Some((s.steer_axle, &s.tractor)),
+            Source::Centreline(x) => Some((s.tractor_centreline_point(x), &s.tractor)),
+            Source::DriveAxle => Some((s.drive_axle, &s.tractor)),
+            Source::Hitch => Some((s.hitch?, &s.tractor)),
+            Source::TrailerCg => Some((s.trailer_cg?, s.trailer.as_ref()?)),
+            Source::TrailerAxle => Some((s.trailer_axle?, s.trailer.as_ref()?)),
+        }
+    }
+}
+
+/// Planar path and kinematic samples of one point over the logging window.
+#[derive(Default)]
+struct PointLog {
+    path: Vec<Point2<f64>>,
+    yaw_rate_sum: f64,
+    speed_sum: f64,
+}
+
+/// Run one cell (positive or negative steer) on a fresh plant.
+pub fn build_cell(
+    params: &VehicleParams,
+    plant_cfg: &PlantConfig,
+    procedure: &Procedure,
+    speed_mps: f64,
+    steer_rad: f64,
+) -> Result<Cell, LutError> {
+    let points = sources(params);
+    let mut cell = Cell {
+        steer_rad,
+        flags: Vec::new(),
+        steady_at_s: None,
+        measured: None,
+        points: Vec::new(),
+        error: None,
+    };
+    match run(params, plant_cfg, procedure, speed_mps, steer_rad, &points) {
+        Ok(run) => {
+            if run.unconverged {
+                cell.flags.push(CellFlag::Unconverged);
+            }
+            cell.steady_at_s = run.steady_at_s;
+            if run.measured.lat_accel_mps2.abs() > procedure.friction_limit_mps2 {
+                cell.flags.push(CellFlag::BeyondFrictionLimit);
+            }
+            cell.points = run
+                .logs
+                .iter()
+                .map(|log| fit_point(log, &run.measured, procedure))
+                .collect();
+            cell.measured = Some(run.measured);
+        }
+        Err(RunError::Plant(e @ VehicleError::Diverged { .. })) => {
+            cell.flags.push(CellFlag::Diverged);
+            cell.error = Some(e.to_string());
+        }
+        Err(RunError::Plant(e)) => return Err(e.into()),
+        Err(RunError::Other(e)) => return Err(e),
+    }
+    Ok(cell)
+}
+
+enum RunError {
+    Plant(VehicleError),
+    Other(LutError),
+}
+
+impl From<VehicleError> for RunError {
+    fn from(e: VehicleError) -> Self {
+        RunError::Plant(e)
+    }
+}
+
+struct Run {
+    unconverged: bool,
+    steady_at_s: Option<f64>,
+    measured: Measured,
+    logs: Vec<PointLog>,
+}
+
+/// Feed-forward data of the speed controller: whole-vehicle mass and drag, the steer tyres'
+/// rolling resistance, brakes up to μ·m·g on the pad (friction 0.85, vehicle-physics.md §6.1).
+fn longitudinal_params(params: &VehicleParams) -> LongitudinalParams {
+    let t = &params.tractor;
+    let mass_kg = params.total_mass_kg();
+    LongitudinalParams {
+        mass_kg,
+        drag_area_m2: t.aero.cda_m2,
+        air_density_kgpm3: t.aero.air_density_kgpm3,
+        rolling_resistance: t.steer_axle.tyre.rolling_resistance,
+        max_drive_force_n: t.powertrain.max_drive_force_n,
+        max_brake_force_n: 0.85 * mass_kg * super::G_MPS2,
+    }
+}
+
+/// A conservative steady radius bound for sizing the pad: kinematic radius grown by an
+/// understeer 2.5× the baseline tractor's (vehicle-physics.md §8.2, K = 7.9e-4 rad/(m/s²)).
+fn radius_bound_m(wheelbase_m: f64, speed_mps: f64, steer_rad: f64) -> f64 {
+    (wheelbase_m + 2e-3 * speed_mps * speed_mps) / steer_rad.abs().sin().max(1e-6)
+}
+
+fn run(
+    params: &VehicleParams,
+    plant_cfg: &PlantConfig,
+    p: &Procedure,
+    speed_mps: f64,
+    steer_rad: f64,
+    points: &[(PointSpec, Source)],
+) -> Result<Run, RunError> {
+    let max_time_s = p.settle_s + p.ramp_s + p.timeout_s + p.log_max_s;
+    // The path stays within its travelled distance and within one diameter of the start.
+    let reach_m = (speed_mps * max_time_s)
+        .min(2.5 * radius_bound_m(params.wheelbase_m(), speed_mps, steer_rad));
+    let trailer_m = params.trailer.as_ref().map_or(0.0, |t| t.body.length_m);
+    let ground = RoadMesh::flat_pad(reach_m + trailer_m + 50.0)
+        .and_then(|m| m.colliders())
+        .map_err(|e| RunError::Other(e.into()))?;
+    let start = StartPose {
+        x_m: 0.0,
+        y_m: 0.0,
+        z_m: 0.0,
+        yaw_rad: 0.0,
+        speed_mps,
+    };
+    let mut plant = Plant::new(params, ground, start, plant_cfg)?;
+    let mut speed =
+        SpeedController::new(SpeedControlConfig::default(), longitudinal_params(params))
+            .map_err(|e| RunError::Other(e.into()))?;
+    let ticks_per_sample = ((p.sample_dt_s / plant_cfg.dt_s).round() as usize).max(1);
+    let window = ((p.steady_window_s / p.sample_dt_s).round() as usize).max(1);
+    let hold_from_s = p.settle_s + p.ramp_s;
+
+    let mut yaw_hist: Vec<(f64, f64)> = Vec::new();
+    let mut logs: Vec<PointLog> = points.iter().map(|_| PointLog::default()).collect();
+    let mut log_start: Option<(f64, f64)> = None; // (time, tractor yaw)
+    let mut steady_at_s = None;
+    let mut unconverged = false;
+    let mut sums = Measured {
+        speed_mps: 0.0,
+        steer_rad: 0.0,
+        yaw_rate_radps: 0.0,
+        lat_accel_mps2: 0.0,
+        articulation_rad: 0.0,
+        arc_rad: 0.0,
+        window_s: 0.0,
+        samples: 0,
+    };
+    let mut prev_yaw = 0.0;
+    let mut unwrapped_yaw = 0.0;
+    loop {
+        let state = plant.state();
+        let t = state.time_s;
+        let ramp = ((t - p.settle_s) / p.ramp_s).clamp(0.0, 1.0);
+        plant.set_steer_command(steer_rad * ramp);
+        let cmd = speed.step(speed_mps, 0.0, state.speed_mps, 0.0, p.sample_dt_s);
+        plant.set_longitudinal(cmd.drive_force_n, cmd.brake_force_n);
+
+        let yaw = state.tractor.yaw_rad();
+        unwrapped_yaw += crate::road::wrap_angle(yaw - prev_yaw);
+        prev_yaw = yaw;
+        let trailer_rate = state.trailer.as_ref().map_or(0.0, |b| b.angvel_radps.z);
+        match log_start {
+            None => {
+                yaw_hist.push((state.tractor.angvel_radps.z, trailer_rate));
+                let held_s = t - hold_from_s;
+                if held_s >= p.min_hold_s && yaw_hist.len() > window {
+                    let recent = &yaw_hist[yaw_hist.len() - window - 1..];
+                    let spread = |f: fn(&(f64, f64)) -> f64| {
+                        let (lo, hi) = recent
+                            .iter()
+                            .map(f)
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                                (lo.min(v), hi.max(v))
+                            });
+                        hi - lo
+                    };
+                    let steady = spread(|r| r.0) < p.steady_yaw_rate_change_radps
+                        && spread(|r| r.1) < p.steady_yaw_rate_change_radps;
+                    if steady {
+                        steady_at_s = Some(t);
+                    } else if held_s >= p.timeout_s {
+                        unconverged = true;
+                    }
+                    if steady || unconverged {
+                        log_start = Some((t, unwrapped_yaw));
+                    }
+                }
+            }
+            Some((t0, yaw0)) => {
+                let arc = (unwrapped_yaw - yaw0).abs();
+                if arc >= p.log_arc_rad || t - t0 >= p.log_max_s {
+                    sums.arc_rad = arc;
+                    sums.window_s = t - t0;
+                    break;
+                }
+            }
+        }
+        if log_start.is_some() {
+            for (log, (_, src)) in logs.iter_mut().zip(points) {
+                if let Some((pos, body)) = src.read(&state) {
+                    let v = body.velocity_at(pos);
+                    log.path.push(Point2::new(pos.x, pos.y));
+                    log.yaw_rate_sum += body.angvel_radps.z;
+                    log.speed_sum += v.x.hypot(v.y);
+                }
+            }
+            sums.speed_mps += state.speed_mps;
+            sums.steer_rad += state.steer_rad;
+            sums.yaw_rate_radps += state.tractor.angvel_radps.z;
+            let ay = state
+                .lat_accel_tractor_mps2
+                .abs()
+                .max(state.lat_accel_trailer_mps2.map_or(0.0, f64::abs));
+            sums.lat_accel_mps2 += ay;
+            sums.articulation_rad += state.articulation_rad;
+            sums.samples += 1;
+        }
+        for _ in 0..ticks_per_sample {
+            plant.step()?;
+        }
+    }
+    let n = sums.samples.max(1) as f64;
+    let measured = Measured {
+        speed_mps: sums.speed_mps / n,
+        steer_rad: sums.steer_rad / n,
+        yaw_rate_radps: sums.yaw_rate_radps / n,
+        lat_accel_mps2: sums.lat_accel_mps2 / n,
+        articulation_rad: sums.articulation_rad / n,
+        ..sums
+    };
+    Ok(Run {
+        unconverged,
+        steady_at_s,
+        measured,
+        logs,
+    })
+}
+
+/// Fit one point's path; curvature signed by the turn direction (the yaw rate's sign).
+fn fit_point(log: &PointLog, measured: &Measured, p: &Procedure) -> PointResult {
+    let sign = measured.yaw_rate_radps.signum();
+    let n = log.path.len().max(1) as f64;
+    let crosscheck = (log.yaw_rate_sum / n) / (log.speed_sum / n).max(1e-9);
+    let mut flags = Vec::new();
+    let (curvature_1pm, rms_residual_m) = match fit::geometric(&log.path) {
+        Ok(c) => (Some(sign / c.radius_m), Some(c.rms_residual_m)),
+        Err(_) => {
+            flags.push(PointFlag::FitFailed);
+            (None, None)
+        }
+    };
+    if rms_residual_m.is_some_and(|r| r > p.max_rms_residual_m) {
+        flags.push(PointFlag::FitResidual);
+    }
+    if let Some(k) = curvature_1pm {
+        if (k - crosscheck).abs() > p.max_crosscheck_rel * k.abs() {
+            flags.push(PointFlag::CrossCheck);
+        }
+    }
+    PointResult {
+        curvature_1pm,
+        rms_residual_m,
+        crosscheck_curvature_1pm: crosscheck,
+        flags,
+    }
+}
+
+/// One unit of parallel work: a grid cell or a mirrored symmetry cell.
+#[derive(Clone, Copy)]
+struct Job {
+    row: usize,
+    speed_mps: f64,
+    steer_rad: f64,
+    mirrored: bool,
+}
+
+/// `lut build`: run the grid, write the table, return a one-paragraph summary.
+pub fn build_table(opts: &BuildOptions) -> Result<String, LutError> {
+    let params = VehicleParams::from_file(&opts.vehicle)?;
+    let grid = Grid::new(
+        &opts.speeds_kmh,
+        &opts.steer_deg,
+        params.tractor.steering.max_angle_rad,
+    )?;
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| default_output_path(&opts.vehicle));
+    check_writable(&out)?;
+    let plant_cfg = PlantConfig::default();
+    let p = &opts.procedure;
+    let l = params.wheelbase_m();
+
+    let mut jobs: Vec<Job> = Vec::new();
+    for (row, &v) in grid.speeds_mps.iter().enumerate() {
+        for d in grid.steers_at(v, l, p.friction_limit_mps2) {
+            jobs.push(Job {
+                row,
+                speed_mps: v,
+                steer_rad: d,
+                mirrored: false,
+            });
+        }
+    }
+    let n_rows = grid.speeds_mps.len();
+    let mut check_rows = vec![0, n_rows / 2, n_rows - 1];
+    check_rows.dedup();
+    for row in check_rows {
+        let v = grid.speeds_mps[row];
+        let steers = grid.steers_at(v, l, p.friction_limit_mps2);
+        jobs.push(Job {
+            row,
+            speed_mps: v,
+            steer_rad: -steers[steers.len() / 2],
+            mirrored: true,
+        });
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| LutError::Threads(e.to_string()))?;
+    let bar = if opts.progress {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} cells, eta {eta} {msg}",
+    ) {
+        bar.set_style(style);
+    }
+    let started = Instant::now();
+    let results: Vec<Result<Cell, LutError>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|j| {
+                let r = build_cell(&params, &plant_cfg, p, j.speed_mps, j.steer_rad);
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let elapsed_s = started.elapsed().as_secs_f64();
+
+    let mut rows: Vec<SpeedRow> = grid
+        .speeds_mps
+        .iter()
+        .map(|&v| SpeedRow {
+            speed_mps: v,
+            cells: Vec::new(),
+        })
+        .collect();
+    let mut mirrored = Vec::new();
+    for (job, cell) in jobs.iter().zip(results) {
+        let cell = cell?;
+        if job.mirrored {
+            mirrored.push((job, cell));
+        } else {
+            rows[job.row].cells.push(cell);
+        }
+    }
+    let symmetry_checks = mirrored
+        .into_iter()
+        .map(|(job, cell)| symmetry_check(&rows[job.row], cell))
+        .collect();
+    let table = LutTable {
+        format: FORMAT.to_string(),
+        tool_version: env!("CARGO_PKG_VERSION").to_string(),
+        vehicle_file: opts.vehicle.display().to_string(),
+        vehicle_sha256: sha256_file(&opts.vehicle)?,
+        params_sha256: params_sha256(&params)?,
+        physics_dt_s: plant_cfg.dt_s,
+        plant_config: serde_json::to_value(&plant_cfg).map_err(|e| LutError::Invalid {
+            path: opts.vehicle.clone(),
+            what: format!("plant config does not serialise: {e}"),
+        })?,
+        procedure: p.clone(),
+        command: command_line(opts),
+        points: tracking_points(&params),
+        rows,
+        symmetry_checks,
+    };
+    table.save(&out)?;
+    Ok(summary(
+        &table,
+        &out,
+        elapsed_s,
+        opts.jobs.unwrap_or_else(rayon::current_num_threads),
+    ))
+}
+
+/// Fail on an unwritable output before minutes of simulation, leaving nothing behind.
+fn check_writable(out: &Path) -> Result<(), LutError> {
+    let io = |source| LutError::Io {
+        path: out.to_path_buf(),
+        source,
+    };
+    if out.is_dir() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "is a directory",
+        )));
+    }
+    let name = out
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let probe = out.with_file_name(format!(".{name}.probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(io)?;
+    std::fs::remove_file(&probe).map_err(|source| LutError::Io {
+        path: probe,
+        source,
+    })
+}
+
+/// SHA-256 of the resolved parameters: catches a changed `tractor_file` the file hash cannot see.
+pub(super) fn params_sha256(params: &VehicleParams) -> Result<String, LutError> {
+    let text = serde_json::to_string(params).map_err(|e| LutError::Invalid {
+        path: PathBuf::from(&params.name),
+        what: format!("vehicle parameters do not serialise: {e}"),
+    })?;
+    Ok(super::table::sha256_hex(text.as_bytes()))
+}
+
+fn symmetry_check(row: &SpeedRow, mirrored: Cell) -> SymmetryCheck {
+    let steer_rad = -mirrored.steer_rad;
+    let positive = row.cells.iter().find(|c| c.steer_rad == steer_rad);
+    let max_rel_diff = positive
+        .map(|pos| {
+            pos.points
+                .iter()
+                .zip(&mirrored.points)
+                .filter_map(|(a, b)| Some((a.curvature_1pm?, b.curvature_1pm?)))
+                .map(|(a, b)| (b.abs() - a.abs()).abs() / a.abs())
+                .fold(0.0, f64::max)
+        })
+        .unwrap_or(f64::NAN);
+    SymmetryCheck {
+        speed_mps: row.speed_mps,
+        steer_rad,
+        mirrored,
+        max_rel_diff,
+    }
+}
+
+/// The exact rebuild command for the table's `command` field (and the stale-table error).
+fn command_line(opts: &BuildOptions) -> String {
+    let mut cmd = format!(
+        "cargo run --release -- lut build --vehicle {}",
+        opts.vehicle.display()
+    );
+    if let Some(out) = &opts.out {
+        cmd += &format!(" --out {}", out.display());
+    }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    if opts.speeds_kmh != super::DEFAULT_SPEEDS_KMH {
+        cmd += &format!(" --speeds {}", list(&opts.speeds_kmh));
+    }
+    if opts.steer_deg != super::DEFAULT_STEER_DEG {
+        cmd += &format!(" --steer {}", list(&opts.steer_deg));
+    }
+    cmd
+}
+
+fn summary(table: &LutTable, out: &Path, elapsed_s: f64, threads: usize) -> String {
+    let cells: Vec<&Cell> = table.rows.iter().flat_map(|r| &r.cells).collect();
+    let count = |f: CellFlag| cells.iter().filter(|c| c.flags.contains(&f)).count();
+    let point_flagged = cells
+        .iter()
+        .filter(|c| c.points.iter().any(|p| !p.flags.is_empty()))
+        .count();
+    let sym = table
+        .symmetry_checks
+        .iter()
+        .map(|s| s.max_rel_diff)
+        .fold(0.0, f64::max);
+    format!(
+        "wrote {}: {} cells + {} mirror checks in {:.1} s on {} threads; flagged: {} unconverged, {} beyond 0.5 g, \
+         {} diverged, {} with a point failing the fit/cross-check; odd symmetry max |Δκ|/κ = {:.2e}",
+        out.display(),
+        cells.len(),
+        table.symmetry_checks.len(),
+        elapsed_s,
+        threads,
+        count(CellFlag::Unconverged),
+        count(CellFlag::BeyondFrictionLimit),
+        count(CellFlag::Diverged),
+        point_flagged,
+        sym
+    )
+}

@@ -1,0 +1,430 @@
+//! The runtime map (controller.md §7.3 items 4–5): (tracking point, speed, desired curvature) →
+//! road-wheel steer, by interpolation over the monotone part of each measured speed curve.
+//!
+//! Per point and speed row the trusted cells, prefixed by the origin (odd symmetry), form a
+//! piecewise-linear curve δ(|κ|) on its native knots (no resampling, so the small curvatures of
+//! high-speed rows keep their resolution). At a query speed the two neighbouring rows are blended
+//! linearly in v: bilinear in (v, |κ|), sign restored. A centreline point between two recorded
+//! points (e.g. 1.25 m behind the steer axle) blends the neighbouring point tables linearly in
+//! position as well; in steady state every tractor point moves on a circle about one centre, so the
+//! curvature varies smoothly along the centreline and 0.5 m spacing keeps this error far below
+//! the table's own. `curvature_for` is the exact inverse of the same blend, so steer → curvature
+//! → steer round-trips inside the table. Outside the table (speed, curvature, or a centreline point
+//! beyond the recorded ones) the value clamps to the edge and `saturated` is set.
+
+use std::path::Path;
+
+use crate::control::{CurvatureToSteer, SteerLookup, TrackingPoint};
+
+use super::LutError;
+use super::table::LutTable;
+
+/// δ(|κ|) of one point at one speed: knots (κ, δ), both strictly ascending from (0, 0).
+#[derive(Debug, Clone)]
+struct Curve {
+    knots: Vec<(f64, f64)>,
+}
+
+impl Curve {
+    fn max_curvature(&self) -> f64 {
+        self.knots.last().map_or(0.0, |k| k.0)
+    }
+
+    /// δ at |κ| = `k`, clamped to the last knot beyond it.
+    fn steer(&self, k: f64) -> f64 {
+        interp(&self.knots, k, |p| p.0, |p| p.1)
+    }
+}
+
+/// Piecewise-linear y(x) over knots ascending in x, clamped at the last knot.
+fn interp<T>(knots: &[T], x: f64, kx: impl Fn(&T) -> f64, ky: impl Fn(&T) -> f64) -> f64 {
+    let Some(last) = knots.last() else {
+        return 0.0;
+    };
+    if x >= kx(last) {
+        return ky(last);
+    }
+    let i = knots.partition_point(|k| kx(k) <= x).max(1);
+    let (a, b) = (&knots[i - 1], &knots[i]);
+    let t = (x - kx(a)) / (kx(b) - kx(a));
+    ky(a) + t * (ky(b) - ky(a))
+}
+
+/// One tracking point's rows; `speeds_mps[i]` goes with `curves[i]`. Rows without a trusted cell
+/// are left out.
+#[derive(Debug, Clone)]
+struct PointCurves {
+    speeds_mps: Vec<f64>,
+    curves: Vec<Curve>,
+}
+
+impl PointCurves {
+    fn from_table(table: &LutTable, index: usize) -> Self {
+        let mut speeds_mps = Vec::new();
+        let mut curves = Vec::new();
+        for row in &table.rows {
+            let mut knots = vec![(0.0, 0.0)];
+            for cell in &row.cells {
+                let Some(k) = cell.trusted_curvature(index) else {
+                    continue;
+                };
+                let k = k.abs();
+                if k <= knots.last().map_or(0.0, |p| p.0) {
+                    break; // past the monotone part
+                }
+                knots.push((k, cell.steer_rad));
+            }
+            if knots.len() > 1 {
+                speeds_mps.push(row.speed_mps);
+                curves.push(Curve { knots });
+            }
+        }
+        Self { speeds_mps, curves }
+    }
+
+    /// The two rows around `v` with the weight of the upper one; `true` if v is outside.
+    fn bracket(&self, v: f64) -> ([(usize, f64); 2], bool) {
+        let n = self.speeds_mps.len();
+        if v <= self.speeds_mps[0] || n == 1 {
+            let outside = v < self.speeds_mps[0] || (n == 1 && v != self.speeds_mps[0]);
+            return ([(0, 1.0), (0, 0.0)], outside);
+        }
+        if v >= self.speeds_mps[n - 1] {
+            return ([(n - 1, 1.0), (n - 1, 0.0)], v > self.speeds_mps[n - 1]);
+        }
+        let i = self.speeds_mps.partition_point(|&s| s <= v);
+        let t = (v - self.speeds_mps[i - 1]) / (self.speeds_mps[i] - self.speeds_mps[i - 1]);
+        ([(i - 1, 1.0 - t), (i, t)], false)
+    }
+}
+
+/// A weighted sum of curves: the map at one (point, speed) query.
+struct Blend<'a> {
+    terms: Vec<(f64, &'a Curve)>,
+    saturated: bool,
+}
+
+impl Blend<'_> {
+    fn steer(&self, k: f64) -> f64 {
+        self.terms.iter().map(|(w, c)| w * c.steer(k)).sum()
+    }
+
+    /// Largest |κ| inside every blended row.
+    fn inside_limit(&self) -> f64 {
+        self.terms
+            .iter()
+            .map(|(_, c)| c.max_curvature())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Exact inverse of [`Blend::steer`]: the blend is piecewise linear on the union of the knots.
+    fn curvature(&self, d: f64) -> f64 {
+        let mut ks: Vec<f64> = self
+            .terms
+            .iter()
+            .flat_map(|(_, c)| c.knots.iter().map(|k| k.0))
+            .collect();
+        ks.sort_by(f64::total_cmp);
+        ks.dedup();
+        // The blend stops rising at the largest knot; keep strictly rising points for inversion.
+        let mut pts: Vec<(f64, f64)> = Vec::with_capacity(ks.len());
+        for k in ks {
+            let d_k = self.steer(k);
+            if pts.last().is_none_or(|p| d_k > p.1) {
+                pts.push((k, d_k));
+            }
+        }
+        interp(&pts, d, |p| p.1, |p| p.0)
+    }
+}
+
+/// Which recorded point(s) a [`TrackingPoint`] reads.
+enum PointQuery<'a> {
+    Named(&'a str),
+    Centreline(f64),
+}
+
+/// The inverse LUT of one vehicle, all tracking points. Implements [`CurvatureToSteer`].
+#[derive(Debug, Clone)]
+pub struct LutMap {
+    names: Vec<String>,
+    /// Recorded centreline points (steer axle, every 0.5 m, drive axle), ascending in distance.
+    centreline: Vec<(f64, usize)>,
+    points: Vec<PointCurves>,
+}
+
+impl LutMap {
+    pub fn new(table: &LutTable) -> Self {
+        let mut centreline: Vec<(f64, usize)> = table
+            .points
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.behind_steer_axle_m.map(|x| (x, i)))
+            .collect();
+        centreline.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let points: Vec<PointCurves> = (0..table.points.len())
+            .map(|i| PointCurves::from_table(table, i))
+            .collect();
+        centreline.retain(|&(_, i)| !points[i].curves.is_empty());
+        Self {
+            names: table.points.iter().map(|p| p.name.clone()).collect(),
+            centreline,
+            points,
+        }
+    }
+
+    /// Load the table for a vehicle file (stale tables are refused) and build the map.
+    pub fn load(table: &Path, vehicle_file: &Path) -> Result<Self, LutError> {
+        Ok(Self::new(&LutTable::load_for_vehicle(table, vehicle_file)?))
+    }
+
+    /// Whether the table covers a tracking point; call once before a run (the trait methods
+    /// cannot fail and answer an unsupported point with a saturated zero).
+    pub fn supports(&self, point: &TrackingPoint) -> Result<(), LutError> {
+        let ok = match query(point) {
+            PointQuery::Named(n) => self.named(n).is_some(),
+            PointQuery::Centreline(_) => !self.centreline.is_empty(),
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(LutError::UnsupportedPoint {
+                point: format!("{point:?}"),
+                available: self.names.join(", "),
+            })
+        }
+    }
+
+    fn named(&self, name: &str) -> Option<usize> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .filter(|&i| !self.points[i].curves.is_empty())
+    }
+
+    /// The blend for a query: up to two points × two speed rows.
+    fn blend(&self, point: &TrackingPoint, speed_mps: f64) -> Option<Blend<'_>> {
+        let (pts, mut saturated) = match query(point) {
+            PointQuery::Named(n) => ([(self.named(n)?, 1.0), (0, 0.0)], false),
+            PointQuery::Centreline(x) => {
+                let c = &self.centreline;
+                let (first, last) = (c.first()?, c.last()?);
+                if x <= first.0 || c.len() == 1 {
+                    ([(first.1, 1.0), (0, 0.0)], x < first.0)
+                } else if x >= last.0 {
+                    ([(last.1, 1.0), (0, 0.0)], x > last.0)
+                } else {
+                    let i = c.partition_point(|p| p.0 <= x);
+                    let t = (x - c[i - 1].0) / (c[i].0 - c[i - 1].0);
+                    ([(c[i - 1].1, 1.0 - t), (c[i].1, t)], false)
+                }
+            }
+        };
+        let mut terms = Vec::with_capacity(4);
+        for (p, wp) in pts {
+            if wp == 0.0 {
+                continue;
+            }
+            let pc = &self.points[p];
+            let (rows, outside) = pc.bracket(speed_mps);
+            saturated |= outside;
+            for (r, wr) in rows {
+                if wr > 0.0 {
+                    terms.push((wp * wr, &pc.curves[r]));
+                }
+            }
+        }
+        Some(Blend { terms, saturated })
+    }
+}
+
+fn query(point: &TrackingPoint) -> PointQuery<'static> {
+    match point {
+        TrackingPoint::SteerAxle => PointQuery::Named("steer_axle"),
+        TrackingPoint::RearAxle => PointQuery::Named("drive_axle"),
+        TrackingPoint::Centreline {
+            behind_steer_axle_m,
+        } => PointQuery::Centreline(*behind_steer_axle_m),
+        TrackingPoint::Hitch => PointQuery::Named("hitch"),
+        TrackingPoint::TrailerCg => PointQuery::Named("trailer_cg"),
+    }
+}
+
+impl CurvatureToSteer for LutMap {
+    fn steer_for(&self, point: &TrackingPoint, speed_mps: f64, curvature_1pm: f64) -> SteerLookup {
+        let Some(b) = self.blend(point, speed_mps) else {
+            return SteerLookup {
+                steer_rad: 0.0,
+                saturated: true,
+            };
+        };
+        let k = curvature_1pm.abs();
+        SteerLookup {
+            steer_rad: b.steer(k).copysign(curvature_1pm),
+            saturated: b.saturated || k > b.inside_limit(),
+        }
+    }
+
+    fn curvature_for(&self, point: &TrackingPoint, speed_mps: f64, steer_rad: f64) -> f64 {
+        self.blend(point, speed_mps)
+            .map_or(0.0, |b| b.curvature(steer_rad.abs()).copysign(steer_rad))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lut::{Cell, PointResult, PointSpec, Procedure, SpeedRow};
+
+    /// A table from a model κ(x behind steer axle, v, δ) with an understeer-like speed term.
+    fn table(kappa: impl Fn(f64, f64, f64) -> f64) -> LutTable {
+        let xs = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5];
+        let points = xs
+            .iter()
+            .map(|&x| PointSpec {
+                name: match x {
+                    0.0 => "steer_axle".to_string(),
+                    3.5 => "drive_axle".to_string(),
+                    _ => format!("centreline_{x:.1}"),
+                },
+                behind_steer_axle_m: Some(x),
+            })
+            .collect();
+        let rows = [10.0, 20.0, 30.0]
+            .iter()
+            .map(|&v| SpeedRow {
+                speed_mps: v,
+                cells: [0.5_f64, 1.0, 2.0, 4.0]
+                    .iter()
+                    .map(|d| {
+                        let d = d.to_radians();
+                        Cell {
+                            steer_rad: d,
+                            flags: vec![],
+                            steady_at_s: Some(20.0),
+                            measured: None,
+                            points: xs
+                                .iter()
+                                .map(|&x| PointResult {
+                                    curvature_1pm: Some(kappa(x, v, d)),
+                                    rms_residual_m: Some(0.0),
+                                    crosscheck_curvature_1pm: kappa(x, v, d),
+                                    flags: vec![],
+                                })
+                                .collect(),
+                            error: None,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect();
+        LutTable {
+            format: crate::lut::FORMAT.into(),
+            tool_version: "test".into(),
+            vehicle_file: "test.json".into(),
+            vehicle_sha256: String::new(),
+            params_sha256: String::new(),
+            physics_dt_s: 0.001,
+            plant_config: serde_json::Value::Null,
+            procedure: Procedure::default(),
+            command: String::new(),
+            points,
+            rows,
+            symmetry_checks: vec![],
+        }
+    }
+
+    /// Rigid-body steady turning about a centre level with the rear axle, radius grown with v².
+    fn model(x: f64, v: f64, d: f64) -> f64 {
+        let r_rear = (3.5 + 2e-3 * v * v) / d.tan();
+        1.0 / r_rear.hypot(3.5 - x)
+    }
+
+    #[test]
+    fn on_grid_lookup_returns_the_measured_steer_with_sign() {
+        let map = LutMap::new(&table(model));
+        let d = 2_f64.to_radians();
+        let k = model(0.0, 20.0, d);
+        let l = map.steer_for(&TrackingPoint::SteerAxle, 20.0, -k);
+        assert!((l.steer_rad + d).abs() < 1e-12 && !l.saturated, "{l:?}");
+    }
+
+    #[test]
+    fn beyond_the_largest_curvature_saturates_at_the_edge() {
+        let map = LutMap::new(&table(model));
+        let edge = 4_f64.to_radians();
+        let l = map.steer_for(
+            &TrackingPoint::SteerAxle,
+            20.0,
+            2.0 * model(0.0, 20.0, edge),
+        );
+        assert!(l.saturated && (l.steer_rad - edge).abs() < 1e-12, "{l:?}");
+        let slow = map.steer_for(&TrackingPoint::SteerAxle, 5.0, 0.001);
+        assert!(slow.saturated, "below the lowest speed must be flagged");
+    }
+
+    #[test]
+    fn centreline_point_between_grid_points_matches_the_model_closely() {
+        let map = LutMap::new(&table(model));
+        let (v, d) = (15.0, 1.5_f64.to_radians());
+        let k = model(1.25, v, d);
+        let l = map.steer_for(
+            &TrackingPoint::Centreline {
+                behind_steer_axle_m: 1.25,
+            },
+            v,
+            k,
+        );
+        assert!(!l.saturated);
+        assert!(
+            (l.steer_rad - d).abs() / d < 0.01,
+            "{} vs {}",
+            l.steer_rad.to_degrees(),
+            d.to_degrees()
+        );
+        let back = map.curvature_for(
+            &TrackingPoint::Centreline {
+                behind_steer_axle_m: 1.25,
+            },
+            v,
+            l.steer_rad,
+        );
+        assert!((back - k).abs() / k < 1e-9);
+        let off = map.steer_for(
+            &TrackingPoint::Centreline {
+                behind_steer_axle_m: -1.0,
+            },
+            v,
+            k,
+        );
+        assert!(
+            off.saturated,
+            "a point ahead of the recorded ones is outside the table"
+        );
+    }
+
+    #[test]
+    fn non_monotone_tail_and_flagged_cells_are_not_used() {
+        let mut t = table(model);
+        // The last cell of the 20 m/s row curves less than the one before (past saturation).
+        let row = &mut t.rows[1];
+        let k3 = row.cells[2].points[0].curvature_1pm.unwrap();
+        row.cells[3].points[0].curvature_1pm = Some(0.9 * k3);
+        row.cells[1].flags.push(crate::lut::CellFlag::Unconverged);
+        let map = LutMap::new(&t);
+        let l = map.steer_for(&TrackingPoint::SteerAxle, 20.0, 1.01 * k3);
+        assert!(
+            l.saturated && (l.steer_rad - 2_f64.to_radians()).abs() < 1e-12,
+            "{l:?}"
+        );
+    }
+
+    #[test]
+    fn trailer_point_is_unsupported_on_a_tractor_table() {
+        let map = LutMap::new(&table(model));
+        let e = map.supports(&TrackingPoint::TrailerCg).unwrap_err();
+        assert!(e.to_string().contains("steer_axle"), "{e}");
+        assert!(map.supports(&TrackingPoint::RearAxle).is_ok());
+        assert!(map.steer_for(&TrackingPoint::Hitch, 20.0, 0.001).saturated);
+    }
+}
