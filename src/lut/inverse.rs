@@ -366,7 +366,8 @@ mod tests {
     #[test]
     fn centreline_point_between_grid_points_matches_the_model_closely() {
         let map = LutMap::new(&table(model));
-        let (v, d) = (15.0, 1.5_f64.to_radians());
+        // On a grid speed and steer, so only the interpolation between points 1.0 and 1.5 m acts.
+        let (v, d) = (20.0, 2_f64.to_radians());
         let k = model(1.25, v, d);
         let l = map.steer_for(
             &TrackingPoint::Centreline {
@@ -377,7 +378,7 @@ mod tests {
         );
         assert!(!l.saturated);
         assert!(
-            (l.steer_rad - d).abs() / d < 0.01,
+            (l.steer_rad - d).abs() / d < 1e-4,
             "{} vs {}",
             l.steer_rad.to_degrees(),
             d.to_degrees()
