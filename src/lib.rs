@@ -1,13 +1,16 @@
 //! truckbench: an open benchmark harness for autonomous-truck lateral control.
 //!
-//! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] →
-//! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
+//! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] (with
+//! [`lut`]) → [`sim`] (the closed loop) → [`metrics`] → [`report`] and [`record`];
+//! [`runner`] runs suites, [`bench`] measures performance.
 
+pub mod bench;
 pub mod control;
 pub mod lut;
 pub mod metrics;
+pub mod record;
 pub mod report;
 pub mod road;
+pub mod runner;
 pub mod sim;
-pub mod record;
 pub mod vehicle;

@@ -1,10 +1,17 @@
 //! The `truckbench` command line: argument parsing and dispatch only; the work lives in the library.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+
 use truckbench::lut;
+use truckbench::record::RerunMode;
+use truckbench::runner::{self, RunOptions, Shard};
+use truckbench::sim::Suite;
 
 #[derive(Parser)]
 #[command(
@@ -17,10 +24,56 @@ struct Cli {
     command: Command,
 }
 
+#[derive(clap::Args)]
+struct Output {
+    /// Rerun recording: save (default, <out>/<scenario>.rrd), spawn, off, or connect=ADDR.
+    #[arg(long, default_value = "save")]
+    rerun: RerunMode,
+    /// Parallel scenarios (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Hide the progress bars.
+    #[arg(long)]
+    no_progress: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Print the version and the physics build (f64 rapier) in use.
-    Info,
+    /// Run one scenario: a road (shipped name or file), a vehicle file and a controller.
+    Run {
+        /// Shipped road name (see `roads/`) or a road file (.csv, .json).
+        #[arg(long)]
+        road: String,
+        /// Vehicle file, e.g. vehicles/tractor_semitrailer.json.
+        #[arg(long)]
+        vehicle: String,
+        /// Controller type (clothoid, pure_pursuit, adaptive_pure_pursuit, stanley) or a JSON file.
+        #[arg(long, default_value = "clothoid")]
+        controller: String,
+        /// Target speed: a constant in km/h, or a CSV of station_m,speed_kmh.
+        #[arg(long, default_value = "80")]
+        speed: String,
+        /// Curvature-to-steer table; default: <vehicle>.lut.json when it exists.
+        #[arg(long)]
+        lut: Option<String>,
+        /// Output directory (default results/run/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        output: Output,
+    },
+    /// Run a suite (paper, controllers, quick, or a suite file) and write its report.
+    Suite {
+        name: String,
+        /// Output directory (default results/<suite>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run one slice I/N of the suite (combine slices with `truckbench merge`).
+        #[arg(long)]
+        shard: Option<Shard>,
+        #[command(flatten)]
+        output: Output,
+    },
     /// Run the vehicle-plant validation manoeuvres against closed forms; non-zero exit on failure.
     Validate {
         /// Print the checks as JSON instead of a table.
@@ -28,12 +81,33 @@ enum Command {
         json: bool,
         /// Directory holding tractor_4x2.json and tractor_semitrailer.json.
         #[arg(long, default_value = "vehicles")]
-        vehicles_dir: std::path::PathBuf,
+        vehicles_dir: PathBuf,
+    },
+    /// Performance table: closed-loop real-time factors (recording off/on), controller step
+    /// p50/p99, `quick` suite wall time, peak memory, each also as a ratio to a reference loop.
+    Bench {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+        /// Short runs, no suite timing (CI).
+        #[arg(long)]
+        quick: bool,
     },
     /// Curvature-to-steer lookup tables per tracking point (steady-state runs on the flat pad).
     Lut {
         #[command(subcommand)]
         command: LutCommand,
+    },
+    /// Road files and shipped roads.
+    Road {
+        #[command(subcommand)]
+        cmd: RoadCommand,
+    },
+    /// Merge shard result directories into one results.json and report.
+    Merge {
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -66,14 +140,94 @@ enum LutCommand {
     },
 }
 
-fn main() -> Result<()> {
+#[derive(Subcommand)]
+enum RoadCommand {
+    /// Length, minimum radius, turning, grade, superelevation, height range and attribution.
+    Inspect {
+        /// A .csv / .json road file, or a shipped road name (e.g. i84_cabbage_hill_wb).
+        road: String,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Also write the resampled centreline (0.5 m nodes) in the shared CSV layout.
+        #[arg(long, value_name = "OUT")]
+        export_csv: Option<PathBuf>,
+    },
+}
+
+fn jobs(j: Option<usize>) -> usize {
+    j.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// Ctrl-C stops the runs at their next controller tick; finished results stay on disk.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
+    }
+    flag
+}
+
+fn finish(outcome: runner::SuiteOutcome) -> ExitCode {
+    let failed = outcome.failed_count();
+    println!(
+        "{} scenarios, {} failed; results in {}",
+        outcome.results.runs.len(),
+        failed,
+        outcome.out_dir.join("report.md").display()
+    );
+    if outcome.interrupted {
+        eprintln!("interrupted: results hold the scenarios that finished");
+        return ExitCode::from(130);
+    }
+    // 2 = everything ran but some scenario failed (CI tells this from an error, exit 1).
+    if failed > 0 {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Info => {
-            println!(
-                "truckbench {} (rapier3d-f64 0.36, f64 physics)",
-                env!("CARGO_PKG_VERSION")
-            );
+        Command::Run {
+            road,
+            vehicle,
+            controller,
+            speed,
+            lut,
+            out,
+            output,
+        } => {
+            let suite =
+                runner::single_run_suite(&road, &vehicle, &controller, &speed, lut.as_deref())
+                    .context("setting up the run")?;
+            let opts = RunOptions {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("results/run")),
+                jobs: 1,
+                shard: None,
+                rerun: output.rerun,
+                progress: !output.no_progress,
+            };
+            Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
+        }
+        Command::Suite {
+            name,
+            out,
+            shard,
+            output,
+        } => {
+            let suite = Suite::load(&name)?;
+            let opts = RunOptions {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("results").join(&suite.name)),
+                jobs: jobs(output.jobs),
+                shard,
+                rerun: output.rerun,
+                progress: !output.no_progress,
+            };
+            Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
         }
         Command::Validate { json, vehicles_dir } => {
             let checks = truckbench::vehicle::validate::run_all(&vehicles_dir)?;
@@ -84,8 +238,31 @@ fn main() -> Result<()> {
             }
             let failed = checks.iter().filter(|c| !c.pass).count();
             if failed > 0 {
-                anyhow::bail!("{failed} of {} validation checks failed", checks.len());
+                eprintln!("{failed} of {} validation checks failed", checks.len());
+                return Ok(ExitCode::FAILURE);
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench { json, quick } => {
+            let report = truckbench::bench::run(quick)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.table());
+            }
+            let bad = report.hard_failures();
+            if !bad.is_empty() {
+                for r in bad {
+                    eprintln!(
+                        "FAIL: {} = {:.1} (floor {})",
+                        r.name,
+                        r.value,
+                        truckbench::bench::RTF_FLOOR
+                    );
+                }
+                return Ok(ExitCode::FAILURE);
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::Lut {
             command:
@@ -107,10 +284,36 @@ fn main() -> Result<()> {
                 procedure: lut::Procedure::default(),
             };
             println!("{}", lut::build_table(&opts)?);
+            Ok(ExitCode::SUCCESS)
         }
         Command::Lut {
             command: LutCommand::Plot { file, out },
-        } => lut::plot_table(&lut::LutTable::load(&file)?, &out)?,
+        } => {
+            lut::plot_table(&lut::LutTable::load(&file)?, &out)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Road {
+            cmd:
+                RoadCommand::Inspect {
+                    road,
+                    json,
+                    export_csv,
+                },
+        } => {
+            print!(
+                "{}",
+                truckbench::road::inspect::inspect(&road, json, export_csv.as_deref())?
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Merge { dirs, out } => {
+            let merged = runner::merge_dirs(&dirs, &out)?;
+            println!(
+                "merged {} scenarios into {}",
+                merged.runs.len(),
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
     }
-    Ok(())
 }

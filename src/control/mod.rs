@@ -368,4 +368,19 @@ impl ControllerConfig {
             Self::Stanley(_) => TrackingPoint::SteerAxle,
         }
     }
+
+    /// The controller type as written in config files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Clothoid(_) => "clothoid",
+            Self::PurePursuit(_) => "pure_pursuit",
+            Self::AdaptivePurePursuit(_) => "adaptive_pure_pursuit",
+            Self::Stanley(_) => "stanley",
+        }
+    }
+
+    /// Whether `build` needs a curvature-to-steer table.
+    pub fn uses_lut(&self) -> bool {
+        matches!(self, Self::Clothoid(c) if c.curvature_map == CurvatureMapConfig::Lut)
+    }
 }

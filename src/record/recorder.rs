@@ -53,12 +53,13 @@ impl Recorder {
     ) -> Result<Option<Self>, RecordError> {
         // One application per scenario: the viewer keeps one layout per application, and the
         // layouts of two scenarios (their run names) differ.
-        let app_id = rerun::ApplicationId::try_new(format!("truckbench_{scenario}")).map_err(|e| {
-            RecordError::Open {
-                target: scenario.to_owned(),
-                message: e.to_string(),
-            }
-        })?;
+        let app_id =
+            rerun::ApplicationId::try_new(format!("truckbench_{scenario}")).map_err(|e| {
+                RecordError::Open {
+                    target: scenario.to_owned(),
+                    message: e.to_string(),
+                }
+            })?;
         let builder = RecordingStreamBuilder::new(app_id)
             .recording_name(scenario)
             // The user asked for a recording: an inherited RERUN=off must not silently drop it.
@@ -221,7 +222,10 @@ impl Recorder {
             message,
         };
         let layout = blueprint::send(&self.rec, &self.runs).map_err(finish_error);
-        let flushed = self.rec.flush_blocking().map_err(|e| finish_error(e.to_string()));
+        let flushed = self
+            .rec
+            .flush_blocking()
+            .map_err(|e| finish_error(e.to_string()));
         // Dropping the last handle closes the sink (the file sink writes its footer then), so
         // the data is complete on disk even when the layout failed.
         let Self { rec, path, .. } = self;

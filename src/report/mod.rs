@@ -1,7 +1,12 @@
 //! Reports: `results.json` (versioned, deterministic apart from its timing section),
 //! `report.md` against the published figures, and PNG plots.
+pub mod markdown;
 pub mod plots;
-use std::path::PathBuf;
+pub mod results;
+
+use std::path::{Path, PathBuf};
+
+pub use results::write_atomic;
 
 /// What went wrong writing or reading a report artefact, naming the file.
 #[derive(Debug, thiserror::Error)]
@@ -19,15 +24,32 @@ pub enum ReportError {
     #[error("the embedded plot font (assets/fonts/DejaVuSans.ttf) is not a valid font file")]
     Font,
     #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{path}: not a truckbench results file: {source}")]
-    Parse { path: PathBuf, source: serde_json::Error },
+    Parse {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
     #[error("{path}: results schema version {found}, this build reads {expected}")]
-    Schema { path: PathBuf, found: u32, expected: u32 },
+    Schema {
+        path: PathBuf,
+        found: u32,
+        expected: u32,
+    },
     #[error("cannot serialise results: {0}")]
     Serialize(serde_json::Error),
     #[error("merge: {0}")]
     Merge(String),
     #[error("report formatting: {0}")]
     Format(String),
+}
+
+/// Write `report.md` next to `results.json`.
+pub fn write_report(res: &results::SuiteResults, dir: &Path) -> Result<(), ReportError> {
+    let published = markdown::Published::shipped()?;
+    let md = markdown::render(res, &published)?;
+    write_atomic(&dir.join("report.md"), md.as_bytes())
 }

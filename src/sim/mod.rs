@@ -1,6 +1,38 @@
 //! The closed loop: plant at 1 kHz, controllers at 100 Hz, and the per-step trace that metrics,
-//! reports and recordings read.
+//! reports and recordings read; scenario and suite files.
 
+mod run;
+mod scenario;
 mod trace;
 
+use std::path::PathBuf;
+
+pub use run::{CONTROL_DT_S, Prepared, RunOutput, body_boxes, load_road, run, run_with_progress};
+pub use scenario::{ReportSpec, Scenario, Suite, Sweep, resolve_path, suites_dir};
 pub use trace::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample};
+
+/// Why a scenario could not be set up or run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("road: {0}")]
+    Road(#[from] crate::road::RoadError),
+    #[error("vehicle: {0}")]
+    Vehicle(#[from] crate::vehicle::VehicleError),
+    #[error("controller: {0}")]
+    Control(#[from] crate::control::ControlError),
+    #[error("curvature-to-steer table: {0}")]
+    Lut(#[from] crate::lut::LutError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: invalid {what} JSON: {source}")]
+    Json {
+        path: PathBuf,
+        what: String,
+        source: serde_json::Error,
+    },
+    #[error("{0}")]
+    Config(String),
+}

@@ -1,0 +1,283 @@
+//! `truckbench bench`: one table of performance figures. Absolute times on shared machines are
+//! noise, so every cost is also given as a ratio to a reference loop timed in the same process
+//! (a fixed kinematic single-track integration), which compares across machines.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::control::ControllerConfig;
+use crate::control::speed::SpeedProfile;
+use crate::runner::{self, RunOptions, RunnerError};
+use crate::sim::{self, Prepared, Scenario, Suite};
+
+/// Below this closed-loop real-time factor something is badly wrong (issue #8); CI fails on it.
+pub const RTF_FLOOR: f64 = 20.0;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    pub name: String,
+    pub value: f64,
+    pub unit: String,
+    /// Cost in reference-loop steps, where the row is a cost.
+    pub reference_ratio: Option<f64>,
+    pub target: Option<String>,
+    pub pass: Option<bool>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub machine: String,
+    pub quick: bool,
+    /// Median cost of one reference step, ns.
+    pub reference_step_ns: f64,
+    pub rows: Vec<BenchRow>,
+}
+
+impl BenchReport {
+    /// Rows that fail a hard floor (the RTF floor); targets are reported, not enforced.
+    pub fn hard_failures(&self) -> Vec<&BenchRow> {
+        self.rows
+            .iter()
+            .filter(|r| r.name.starts_with("closed loop") && r.value < RTF_FLOOR)
+            .collect()
+    }
+
+    pub fn table(&self) -> String {
+        let mut out = format!(
+            "truckbench bench{} on {}\nreference step (kinematic single-track, 1 kHz): {:.1} ns\n\n",
+            if self.quick { " --quick" } else { "" },
+            self.machine,
+            self.reference_step_ns
+        );
+        out.push_str("| measurement | value | unit | × reference step | target | pass |\n|---|---|---|---|---|---|\n");
+        for r in &self.rows {
+            out.push_str(&format!(
+                "| {} | {:.3} | {} | {} | {} | {} |\n",
+                r.name,
+                r.value,
+                r.unit,
+                r.reference_ratio.map_or("—".into(), |x| format!("{x:.0}")),
+                r.target.as_deref().unwrap_or("—"),
+                r.pass.map_or("—", |p| if p { "yes" } else { "NO" })
+            ));
+        }
+        out
+    }
+}
+
+/// Kinematic single-track with a first-order steer lag, integrated at 1 kHz under a sine steer:
+/// the yardstick every other cost is divided by. Returns ns per step (median of 5).
+fn reference_step_ns(steps: usize) -> f64 {
+    let mut times: Vec<f64> = (0..5)
+        .map(|_| {
+            let (mut x, mut y, mut yaw, mut steer) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let (dt, v, l, lag) = (0.001, 25.0, 3.5, 0.1);
+            let t0 = Instant::now();
+            for k in 0..steps {
+                let cmd = 0.02 * (k as f64 * dt * 2.0).sin();
+                steer += (cmd - steer) / lag * dt;
+                yaw += v * steer.tan() / l * dt;
+                x += v * yaw.cos() * dt;
+                y += v * yaw.sin() * dt;
+            }
+            std::hint::black_box((x, y));
+            t0.elapsed().as_secs_f64() * 1e9 / steps as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[2]
+}
+
+fn scenario(
+    name: &str,
+    vehicle: &str,
+    controller: ControllerConfig,
+    duration_s: f64,
+) -> Result<Scenario, RunnerError> {
+    let lut = format!("vehicles/{vehicle}.lut.json");
+    let uses_lut = controller.uses_lut();
+    Ok(Scenario {
+        name: name.into(),
+        road: "i84_cabbage_hill_wb".into(),
+        vehicle: format!("vehicles/{vehicle}.json"),
+        controller,
+        label: None,
+        recording: None,
+        lut: uses_lut.then_some(lut),
+        speed: SpeedProfile::Constant {
+            kmh: 89.0,
+            curvature_cap: Some(Default::default()),
+        },
+        start_station_m: 0.0,
+        initial_offset_m: 0.0,
+        end_station_m: None,
+        duration_s: Some(duration_s),
+        physics: Default::default(),
+        metrics: Default::default(),
+        tags: vec!["bench".into()],
+        seed: 0,
+    })
+}
+
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Run the benchmark set; `quick` shortens every run (CI).
+pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
+    let reference_ns = reference_step_ns(if quick { 200_000 } else { 2_000_000 });
+    let never = AtomicBool::new(false);
+    let sim_s = if quick { 20.0 } else { 120.0 };
+    let mut rows = Vec::new();
+    let clothoid: ControllerConfig = serde_json::from_value(
+        serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
+    )
+    .map_err(|e| sim::SimError::Config(e.to_string()))?;
+
+    for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
+        let prep = Prepared::new(&scenario(
+            &format!("bench_{vehicle}"),
+            vehicle,
+            clothoid.clone(),
+            sim_s,
+        )?)?;
+        let t0 = Instant::now();
+        let out = sim::run(&prep, &never)?;
+        let wall_off = t0.elapsed().as_secs_f64();
+        let simulated = out.trace.samples.last().map_or(0.0, |s| s.time_s);
+        let steps = simulated / prep.scenario.physics.dt_s;
+        let rtf_off = simulated / wall_off;
+        rows.push(BenchRow {
+            name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording off"),
+            value: rtf_off,
+            unit: "× real time".into(),
+            reference_ratio: Some(wall_off * 1e9 / steps / reference_ns),
+            target: Some("≥ 200× (floor 20×)".into()),
+            pass: Some(rtf_off >= 200.0),
+        });
+        #[cfg(feature = "rerun")]
+        {
+            let dir = std::env::temp_dir().join(format!("truckbench-bench-{}", std::process::id()));
+            let t1 = Instant::now();
+            let mut rec = crate::record::Recorder::open(
+                &crate::record::RerunMode::Save,
+                &dir,
+                &prep.scenario.name,
+            )?;
+            if let Some(r) = rec.as_mut() {
+                r.log_road(&prep.road, &prep.mesh)?;
+                r.log_run(
+                    &prep.scenario.name,
+                    &out.trace,
+                    &sim::body_boxes(&prep.params),
+                    &prep.road,
+                )?;
+            }
+            if let Some(r) = rec {
+                r.finish()?;
+            }
+            let wall_rec = t1.elapsed().as_secs_f64();
+            let _ = std::fs::remove_dir_all(&dir);
+            let rtf_on = simulated / (wall_off + wall_rec);
+            rows.push(BenchRow {
+                name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording on"),
+                value: rtf_on,
+                unit: "× real time".into(),
+                reference_ratio: Some((wall_off + wall_rec) * 1e9 / steps / reference_ns),
+                target: Some("recording overhead ≤ 30 %".into()),
+                pass: Some(wall_rec <= 0.3 * wall_off),
+            });
+        }
+    }
+
+    let controllers: [(&str, serde_json::Value); 5] = [
+        (
+            "clothoid (all enhancements)",
+            serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
+        ),
+        (
+            "clothoid (all off)",
+            serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}, "candidates": {"offsets_m": [0.0]},
+                "tangential_check": {"enabled": false}, "frechet": {"enabled": false}, "classification": {"enabled": false},
+                "rate_control": {"enabled": false}, "lead": {"enabled": false}}),
+        ),
+        ("pure pursuit", serde_json::json!({"type": "pure_pursuit"})),
+        (
+            "adaptive pure pursuit",
+            serde_json::json!({"type": "adaptive_pure_pursuit"}),
+        ),
+        ("stanley", serde_json::json!({"type": "stanley"})),
+    ];
+    for (label, cfg) in controllers {
+        let cfg: ControllerConfig =
+            serde_json::from_value(cfg).map_err(|e| sim::SimError::Config(e.to_string()))?;
+        let prep = Prepared::new(&scenario(
+            "bench_controller",
+            "tractor_semitrailer",
+            cfg,
+            sim_s / 2.0,
+        )?)?;
+        let out = sim::run(&prep, &never)?;
+        let timing = crate::metrics::Timing::of(&out.trace, 1.0);
+        for (q, v) in [
+            ("p50", timing.controller_p50_us),
+            ("p99", timing.controller_p99_us),
+        ] {
+            rows.push(BenchRow {
+                name: format!("controller step {q}, {label}"),
+                value: v,
+                unit: "µs".into(),
+                reference_ratio: Some(v * 1e3 / reference_ns),
+                target: (label.starts_with("clothoid (all enh") && q == "p99")
+                    .then(|| "< 50 µs".to_string()),
+                pass: (label.starts_with("clothoid (all enh") && q == "p99").then_some(v < 50.0),
+            });
+        }
+    }
+
+    if !quick {
+        let suite = Suite::load("quick")?;
+        let dir =
+            std::env::temp_dir().join(format!("truckbench-bench-quick-{}", std::process::id()));
+        let opts = RunOptions {
+            out_dir: dir.clone(),
+            jobs: 2,
+            shard: None,
+            rerun: crate::record::RerunMode::Save,
+            progress: false,
+        };
+        let t0 = Instant::now();
+        runner::run_suite(&suite, &opts, &never)?;
+        let wall = t0.elapsed().as_secs_f64();
+        let _ = std::fs::remove_dir_all(&dir);
+        rows.push(BenchRow {
+            name: "suite `quick` wall time, 2 jobs, recordings on".into(),
+            value: wall,
+            unit: "s".into(),
+            reference_ratio: None,
+            target: Some("< 120 s".into()),
+            pass: Some(wall < 120.0),
+        });
+    }
+    if let Some(mb) = peak_rss_mb() {
+        rows.push(BenchRow {
+            name: "peak memory (resident)".into(),
+            value: mb,
+            unit: "MiB".into(),
+            reference_ratio: None,
+            target: None,
+            pass: None,
+        });
+    }
+    Ok(BenchReport {
+        machine: runner::machine(),
+        quick,
+        reference_step_ns: reference_ns,
+        rows,
+    })
+}

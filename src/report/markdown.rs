@@ -1,0 +1,455 @@
+//! `report.md`: the tables a vehicle-dynamics researcher pastes into a paper — published vs
+//! simulated figures keyed by the IDs of published-results.md, full metrics per scenario, the
+//! tracking-point study and the controller comparison. Built from `results.json` alone, so
+//! merged shards report exactly like a single run.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::ReportError;
+use super::results::{RunResult, Status, SuiteResults};
+
+/// The published figures (benches/published.json).
+#[derive(Debug, Clone, Deserialize)]
+pub struct Published {
+    pub source: String,
+    pub metric: String,
+    pub rows: Vec<PublishedRow>,
+    pub bounds: Vec<PublishedBound>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct PublishedRow {
+    pub id: String,
+    pub road: String,
+    pub vehicle: String,
+    /// SA steer axle, TR tractor drive axle, TT trailer axle.
+    pub point: String,
+    pub rms_cte_m: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct PublishedBound {
+    pub id: String,
+    pub road: String,
+    pub vehicle: String,
+    pub quantity: String,
+    pub paper: String,
+    #[serde(default)]
+    pub limit: Option<f64>,
+    #[serde(default)]
+    pub target: Option<f64>,
+}
+
+impl Published {
+    pub fn shipped() -> Result<Self, ReportError> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/published.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Io {
+            path: path.clone(),
+            source: e,
+        })?;
+        serde_json::from_str(&text).map_err(|e| ReportError::Parse { path, source: e })
+    }
+}
+
+/// Metric pointer for a published CTE point code.
+fn point_pointer(code: &str) -> &'static str {
+    match code {
+        "SA" => "/cte_m/steer_axle/rms",
+        "TR" => "/cte_m/drive_axle/rms",
+        _ => "/cte_m/trailer_axle/rms",
+    }
+}
+
+fn metric(run: &RunResult, pointer: &str) -> Option<f64> {
+    run.metrics.as_ref()?.pointer(pointer)?.as_f64()
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("—".into(), |x| format!("{x:.digits$}"))
+}
+
+/// The run that reproduces a published row: tagged `paper`, same road and vehicle.
+pub fn paper_run<'a>(runs: &'a [RunResult], road: &str, vehicle: &str) -> Option<&'a RunResult> {
+    runs.iter().find(|r| {
+        r.tags.iter().any(|t| t == "paper")
+            && r.road == road
+            && (vehicle == "*" || r.vehicle_code == vehicle)
+    })
+}
+
+/// One row of the published-vs-simulated comparison.
+pub struct Comparison<'a> {
+    pub row: &'a PublishedRow,
+    pub run: Option<&'a RunResult>,
+    pub simulated: Option<f64>,
+}
+
+pub fn comparisons<'a>(res: &'a SuiteResults, published: &'a Published) -> Vec<Comparison<'a>> {
+    published
+        .rows
+        .iter()
+        .map(|row| {
+            let run = paper_run(&res.runs, &row.road, &row.vehicle);
+            let simulated = run.and_then(|r| metric(r, point_pointer(&row.point)));
+            Comparison {
+                row,
+                run,
+                simulated,
+            }
+        })
+        .collect()
+}
+
+const CAVEATS: &str = "Caveats (published-results.md §5): (1) the I-5 road is a **synthetic stand-in**, and the I-84 \
+road is reconstructed from simplified OpenStreetMap polylines with synthetic z, grade and superelevation; event times \
+will not line up exactly. (2) The plant is rapier3d-f64 with estimated parameters and our own tyre model, not TruckSim. \
+(3) CTE is the signed lateral distance of each point from its own closest-point projection onto the reference path; RMS \
+over the run excluding the first 5 s. (4) Controller internals are engineering defaults (controller.md tags); the \
+configuration hash is printed beside each row. (5) The I-5 speed profile is not published: a constant 89 km/h target \
+capped by lateral acceleration is used. (6) DLC, figure-eight, steering, lookahead, rearward amplification and compute \
+time are this project's additions, with no paper column.";
+
+/// Render the whole report.
+pub fn render(res: &SuiteResults, published: &Published) -> Result<String, ReportError> {
+    let mut md = String::new();
+    let w = |e: std::fmt::Error| ReportError::Format(e.to_string());
+    writeln!(md, "# truckbench report: suite `{}`\n", res.suite).map_err(w)?;
+    if !res.description.is_empty() {
+        writeln!(md, "{}\n", res.description).map_err(w)?;
+    }
+    writeln!(
+        md,
+        "truckbench {} · git {} · physics dt {} s · controller 100 Hz · {} runs ({} failed)\n",
+        res.truckbench_version,
+        res.git_revision,
+        res.physics_dt_s,
+        res.runs.len(),
+        res.runs
+            .iter()
+            .filter(|r| r.status == Status::Failed)
+            .count()
+    )
+    .map_err(w)?;
+
+    if res.report.published_comparison {
+        published_section(&mut md, res, published).map_err(w)?;
+    }
+    if res.report.controller_comparison {
+        controller_section(&mut md, res).map_err(w)?;
+    }
+    if res.report.tracking_point_study {
+        study_section(&mut md, res).map_err(w)?;
+    }
+    metrics_section(&mut md, res).map_err(w)?;
+    failures_section(&mut md, res).map_err(w)?;
+    attribution_section(&mut md, res).map_err(w)?;
+    Ok(md)
+}
+
+fn published_section(
+    md: &mut String,
+    res: &SuiteResults,
+    published: &Published,
+) -> std::fmt::Result {
+    writeln!(md, "## Published vs simulated\n")?;
+    writeln!(md, "{} — {}.\n", published.metric, published.source)?;
+    writeln!(
+        md,
+        "| ID | road | vehicle | axle | published RMS (m) | simulated RMS (m) | ratio sim/pub | config |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    for c in comparisons(res, published) {
+        let label = c.run.map_or(c.row.road.clone(), |r| r.road_label.clone());
+        let ratio = c.simulated.map(|s| s / c.row.rms_cte_m);
+        let status = match c.run {
+            Some(r) if r.status == Status::Failed => " (run failed)",
+            None => " (not run)",
+            _ => "",
+        };
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.4} | {}{} | {} | {} |",
+            c.row.id,
+            label,
+            c.row.vehicle,
+            c.row.point,
+            c.row.rms_cte_m,
+            fmt_opt(c.simulated, 4),
+            status,
+            fmt_opt(ratio, 2),
+            c.run.map_or("—", |r| r.config_hash.as_str())
+        )?;
+    }
+    writeln!(md)?;
+    writeln!(md, "| ID | road | vehicle | quantity | paper | simulated |")?;
+    writeln!(md, "|---|---|---|---|---|---|")?;
+    for b in &published.bounds {
+        for run in res.runs.iter().filter(|r| {
+            r.tags.iter().any(|t| t == "paper")
+                && r.road == b.road
+                && (b.vehicle == "*" || r.vehicle_code == b.vehicle)
+        }) {
+            let value = match b.quantity.as_str() {
+                "trailer_axle_cte_max_abs_m" => metric(run, "/cte_m/trailer_axle/max_abs"),
+                "lat_accel_max_abs_g" => {
+                    let t = metric(run, "/lat_accel_tractor_g/max_abs");
+                    let tr = metric(run, "/lat_accel_trailer_g/max_abs");
+                    t.map(|t| tr.map_or(t, |tr| t.max(tr)))
+                }
+                "mean_speed_kmh" => metric(run, "/speed_mps/mean").map(|v| v * 3.6),
+                "max_speed_kmh" => metric(run, "/speed_mps/max").map(|v| v * 3.6),
+                _ => None,
+            };
+            let verdict = match (value, b.limit) {
+                (Some(v), Some(l)) if v <= l => " ✓",
+                (Some(_), Some(_)) => " ✗",
+                _ => "",
+            };
+            writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {}{} |",
+                b.id,
+                run.road_label,
+                run.vehicle_code,
+                b.quantity,
+                b.paper,
+                fmt_opt(value, 3),
+                verdict
+            )?;
+        }
+    }
+    writeln!(md)?;
+    let ratio = |road: &str, veh: &str, num: &str, den: &str| {
+        let run = paper_run(&res.runs, road, veh)?;
+        Some(metric(run, point_pointer(num))? / metric(run, point_pointer(den))?)
+    };
+    writeln!(
+        md,
+        "| ratio | I-5 paper | I-5 ours | I-84 paper | I-84 ours |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|")?;
+    let (i5, i84) = ("i5_shasta_lake", "i84_cabbage_hill_wb");
+    for (id, label, paper, veh, num, den) in [
+        ("D-01", "B: TT / SA", [4.79, 6.68], "B", "TT", "SA"),
+        ("D-02", "B: TR / SA", [1.34, 1.50], "B", "TR", "SA"),
+        ("D-03", "A: TR / SA", [1.27, 1.20], "A", "TR", "SA"),
+    ] {
+        writeln!(
+            md,
+            "| {id} {label} | {:.2} | {} | {:.2} | {} |",
+            paper[0],
+            fmt_opt(ratio(i5, veh, num, den), 2),
+            paper[1],
+            fmt_opt(ratio(i84, veh, num, den), 2)
+        )?;
+    }
+    let d04 = |road: &str| {
+        let a = metric(paper_run(&res.runs, road, "A")?, "/cte_m/steer_axle/rms")?;
+        let b = metric(paper_run(&res.runs, road, "B")?, "/cte_m/steer_axle/rms")?;
+        Some(a / b)
+    };
+    writeln!(
+        md,
+        "| D-04 SA: A / B | 1.018 | {} | 1.266 | {} |\n",
+        fmt_opt(d04(i5), 3),
+        fmt_opt(d04(i84), 3)
+    )?;
+    writeln!(md, "{CAVEATS}\n")?;
+    Ok(())
+}
+
+fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
+    let runs: Vec<&RunResult> = res
+        .runs
+        .iter()
+        .filter(|r| r.tags.iter().any(|t| t == "controllers"))
+        .collect();
+    if runs.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        md,
+        "## Controller comparison (RMS CTE, m; max |a_y| in g)\n"
+    )?;
+    let mut groups: BTreeMap<(String, String), Vec<&RunResult>> = BTreeMap::new();
+    for r in runs {
+        groups
+            .entry((r.road_label.clone(), r.vehicle_code.clone()))
+            .or_default()
+            .push(r);
+    }
+    writeln!(
+        md,
+        "| road | vehicle | controller | SA | TR | TT | max SA | max \\|a_y\\| | status |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    for ((road, veh), rs) in groups {
+        for r in rs {
+            writeln!(
+                md,
+                "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {:?} |",
+                r.controller,
+                fmt_opt(metric(r, "/cte_m/steer_axle/rms"), 4),
+                fmt_opt(metric(r, "/cte_m/drive_axle/rms"), 4),
+                fmt_opt(metric(r, "/cte_m/trailer_axle/rms"), 4),
+                fmt_opt(metric(r, "/cte_m/steer_axle/max_abs"), 3),
+                fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
+                r.status
+            )?;
+        }
+    }
+    writeln!(md)
+}
+
+/// Tracking-point distance behind the steer axle of a run, if it tracks a tractor-centreline point.
+pub fn tracking_point_distance_m(r: &RunResult) -> Option<f64> {
+    match r.tracking_point.get("type").and_then(Value::as_str) {
+        Some("steer_axle") => Some(0.0),
+        Some("centreline") => r.tracking_point.get("behind_steer_axle_m")?.as_f64(),
+        _ => None,
+    }
+}
+
+fn study_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
+    let mut runs: Vec<&RunResult> = res
+        .runs
+        .iter()
+        .filter(|r| r.tags.iter().any(|t| t == "tracking_point_study"))
+        .collect();
+    if runs.is_empty() {
+        return Ok(());
+    }
+    runs.sort_by(|a, b| {
+        (a.road_label.as_str(), a.vehicle_code.as_str())
+            .cmp(&(b.road_label.as_str(), b.vehicle_code.as_str()))
+            .then(
+                tracking_point_distance_m(a)
+                    .unwrap_or(0.0)
+                    .total_cmp(&tracking_point_distance_m(b).unwrap_or(0.0)),
+            )
+    });
+    writeln!(md, "## Tracking-point study (paper Figs 6–7)\n")?;
+    writeln!(
+        md,
+        "Tracking point on the tractor centreline, metres behind the steer axle (0 = steer axle, 3.5 = drive axle).\n"
+    )?;
+    writeln!(
+        md,
+        "| manoeuvre | vehicle | point (m) | RMS CTE tracked (m) | max CTE tracked (m) | RMS SA | RMS TR | RMS TT | max \\|a_y\\| (g) | status |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
+    for r in runs {
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:?} |",
+            r.road_label,
+            r.vehicle_code,
+            fmt_opt(tracking_point_distance_m(r), 1),
+            fmt_opt(metric(r, "/cte_m/tracking_point/rms"), 4),
+            fmt_opt(metric(r, "/cte_m/tracking_point/max_abs"), 3),
+            fmt_opt(metric(r, "/cte_m/steer_axle/rms"), 4),
+            fmt_opt(metric(r, "/cte_m/drive_axle/rms"), 4),
+            fmt_opt(metric(r, "/cte_m/trailer_axle/rms"), 4),
+            fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
+            r.status
+        )?;
+    }
+    writeln!(md)
+}
+
+fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
+    writeln!(md, "## All scenarios\n")?;
+    writeln!(
+        md,
+        "CTE in m (RMS / max / p95); heading error RMS in mrad; steer in mrad; steer rate in mrad/s; a_y in g; jerk in m/s³.\n"
+    )?;
+    writeln!(
+        md,
+        "| scenario | road | veh | controller | SA | TR | TT | ψ_e | steer RMS/max | rate max | sat (s) | a_y tractor / trailer | jerk RMS | RA | offtrack max | lookahead mean | speed mean (km/h) | config |"
+    )?;
+    writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )?;
+    let triple = |r: &RunResult, p: &str| {
+        let g = |f: &str| metric(r, &format!("/cte_m/{p}/{f}"));
+        match (g("rms"), g("max_abs"), g("p95_abs")) {
+            (Some(a), Some(b), Some(c)) => format!("{a:.4} / {b:.3} / {c:.3}"),
+            _ => "—".into(),
+        }
+    };
+    let milli = |v: Option<f64>| fmt_opt(v.map(|x| x * 1e3), 1);
+    for r in &res.runs {
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} / {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.road_label,
+            r.vehicle_code,
+            r.controller,
+            triple(r, "steer_axle"),
+            triple(r, "drive_axle"),
+            triple(r, "trailer_axle"),
+            milli(metric(r, "/heading_error_rad/rms")),
+            milli(metric(r, "/steer_rad/rms")),
+            milli(metric(r, "/steer_rad/max_abs")),
+            milli(metric(r, "/steer_rate_radps/max_abs")),
+            fmt_opt(metric(r, "/steer_saturated_s"), 2),
+            fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
+            fmt_opt(metric(r, "/lat_accel_trailer_g/max_abs"), 3),
+            fmt_opt(metric(r, "/lat_jerk_tractor_mps3/rms"), 2),
+            fmt_opt(metric(r, "/rearward_amplification"), 2),
+            fmt_opt(metric(r, "/trailer_offtracking_m/max_abs"), 3),
+            fmt_opt(metric(r, "/lookahead_m/mean"), 2),
+            fmt_opt(metric(r, "/speed_mps/mean").map(|v| v * 3.6), 1),
+            r.config_hash
+        )?;
+    }
+    writeln!(md)
+}
+
+fn failures_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
+    let failed: Vec<&RunResult> = res
+        .runs
+        .iter()
+        .filter(|r| r.status == Status::Failed)
+        .collect();
+    if failed.is_empty() {
+        return writeln!(
+            md,
+            "All scenarios passed (no lane departure, divergence or controller failure).\n"
+        );
+    }
+    writeln!(md, "## Failed scenarios\n")?;
+    for r in failed {
+        writeln!(md, "- **{}**: {}", r.name, r.failures.join("; "))?;
+    }
+    writeln!(md)
+}
+
+fn attribution_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
+    let mut lines: Vec<&str> = res
+        .runs
+        .iter()
+        .filter_map(|r| r.attribution.as_deref())
+        .collect();
+    lines.sort();
+    lines.dedup();
+    if !lines.is_empty() || res.runs.iter().any(|r| r.road_label.contains("synthetic")) {
+        writeln!(md, "## Data\n")?;
+    }
+    for l in lines {
+        writeln!(md, "{l}\n")?;
+    }
+    if res.runs.iter().any(|r| r.road_label.contains("synthetic")) {
+        writeln!(
+            md,
+            "Roads labelled *synthetic* are stand-ins designed by the project, not survey data.\n"
+        )?;
+    }
+    Ok(())
+}

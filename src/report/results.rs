@@ -1,0 +1,138 @@
+//! `results.json`: the versioned, machine-readable result of a suite (or a shard of one).
+//!
+//! Everything outside `timing` is deterministic: two runs of a suite, with any `--jobs`, give
+//! byte-identical files once `timing` is removed.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::ReportError;
+
+/// Bump when a field changes meaning or is removed.
+pub const SCHEMA_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Passed,
+    Failed,
+}
+
+/// One scenario's outcome. `metrics` is kept as JSON so results files from older builds and
+/// shards merge without re-running anything.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub name: String,
+    pub road: String,
+    /// Road name as it must appear in tables: synthetic roads say so.
+    pub road_label: String,
+    pub vehicle: String,
+    /// Paper vehicle code: A = tractor, B = tractor-semitrailer.
+    pub vehicle_code: String,
+    pub controller: String,
+    pub tracking_point: Value,
+    pub tags: Vec<String>,
+    /// SHA-256 (first 12 hex digits) of the scenario configuration as run.
+    pub config_hash: String,
+    pub config: Value,
+    /// Licence attribution of the road data, when it has one (ODbL for I-84).
+    pub attribution: Option<String>,
+    pub status: Status,
+    pub failures: Vec<String>,
+    pub metrics: Option<Value>,
+    pub events: Value,
+}
+
+/// Wall-clock data: varies run to run, so it is kept apart.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TimingSection {
+    pub machine: String,
+    pub jobs: usize,
+    pub total_wall_s: f64,
+    pub runs: BTreeMap<String, Value>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SuiteResults {
+    pub schema_version: u32,
+    pub suite: String,
+    pub description: String,
+    pub truckbench_version: String,
+    pub git_revision: String,
+    pub physics_dt_s: f64,
+    /// Which slice of the suite this file holds, `I/N`; `None` for a whole or merged suite.
+    pub shard: Option<String>,
+    pub report: crate::sim::ReportSpec,
+    pub runs: Vec<RunResult>,
+    pub timing: TimingSection,
+}
+
+impl SuiteResults {
+    /// Write `results.json` atomically (temporary file, then rename): an interrupted write
+    /// never leaves a truncated file where a valid one stood.
+    pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
+        let text = serde_json::to_string_pretty(self).map_err(ReportError::Serialize)?;
+        write_atomic(&dir.join("results.json"), text.as_bytes())
+    }
+
+    pub fn read(path: &Path) -> Result<Self, ReportError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ReportError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let v: Self = serde_json::from_str(&text).map_err(|e| ReportError::Parse {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        if v.schema_version != SCHEMA_VERSION {
+            return Err(ReportError::Schema {
+                path: path.to_path_buf(),
+                found: v.schema_version,
+                expected: SCHEMA_VERSION,
+            });
+        }
+        Ok(v)
+    }
+
+    /// Combine shards of one suite; a scenario present twice is an error (overlapping shards).
+    pub fn merge(parts: Vec<SuiteResults>) -> Result<Self, ReportError> {
+        let mut it = parts.into_iter();
+        let Some(mut out) = it.next() else {
+            return Err(ReportError::Merge("nothing to merge".into()));
+        };
+        for p in it {
+            if p.suite != out.suite {
+                return Err(ReportError::Merge(format!(
+                    "results of suite '{}' cannot merge with suite '{}'",
+                    p.suite, out.suite
+                )));
+            }
+            out.runs.extend(p.runs);
+            out.timing.total_wall_s += p.timing.total_wall_s;
+            out.timing.runs.extend(p.timing.runs);
+        }
+        out.runs.sort_by(|a, b| a.name.cmp(&b.name));
+        if let Some(w) = out.runs.windows(2).find(|w| w[0].name == w[1].name) {
+            return Err(ReportError::Merge(format!(
+                "scenario '{}' appears in more than one shard",
+                w[0].name
+            )));
+        }
+        out.shard = None;
+        Ok(out)
+    }
+}
+
+/// Write a file through a temporary sibling and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let io = |e| ReportError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}

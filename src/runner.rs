@@ -1,0 +1,494 @@
+//! Running suites: scenarios in parallel, results written as each one finishes (so an interrupt
+//! or a failing scenario never loses finished work), then the report.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use sha2::{Digest, Sha256};
+
+use std::collections::BTreeMap;
+
+use crate::control::ControllerConfig;
+use crate::control::speed::SpeedProfile;
+use crate::record::{RecordError, Recorder, RerunMode};
+use crate::report::results::{RunResult, Status, SuiteResults, TimingSection};
+use crate::report::{self, ReportError};
+use crate::sim::{Prepared, RunOutput, Scenario, SimError, Suite};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunnerError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    #[error("--shard '{0}': expected I/N with 0 ≤ I < N, e.g. 0/4")]
+    Shard(String),
+    #[error("cannot create output directory {path}: {source}")]
+    OutDir {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("could not start {jobs} worker threads: {source}")]
+    Threads {
+        jobs: usize,
+        source: rayon::ThreadPoolBuildError,
+    },
+}
+
+/// A slice `index/count` of a suite: scenario k belongs to shard k mod count.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = RunnerError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || RunnerError::Shard(s.to_string());
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// How to run a suite.
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    pub jobs: usize,
+    pub shard: Option<Shard>,
+    pub rerun: RerunMode,
+    pub progress: bool,
+}
+
+/// Outcome of a suite: results (as written) and whether anything failed.
+pub struct SuiteOutcome {
+    pub results: SuiteResults,
+    pub out_dir: PathBuf,
+    pub interrupted: bool,
+}
+
+impl SuiteOutcome {
+    pub fn failed_count(&self) -> usize {
+        self.results
+            .runs
+            .iter()
+            .filter(|r| r.status == Status::Failed)
+            .count()
+    }
+}
+
+/// First 12 hex digits of the SHA-256 of the scenario as run.
+pub fn config_hash(s: &Scenario) -> String {
+    let text = serde_json::to_string(s).unwrap_or_default();
+    let digest = Sha256::digest(text.as_bytes());
+    digest.iter().take(6).map(|b| format!("{b:02x}")).collect()
+}
+
+fn git_revision() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+pub fn machine() -> String {
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    format!("{model}, {cpus} logical CPUs, {}", std::env::consts::OS)
+}
+
+/// Turn a finished run into its results row.
+pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
+    let s = &prep.scenario;
+    let road = &prep.road;
+    let road_label = if road.provenance.synthetic && !road.name.contains("synthetic") {
+        format!("{} (synthetic)", road.name)
+    } else {
+        road.name.clone()
+    };
+    RunResult {
+        name: s.name.clone(),
+        road: s.road.clone(),
+        road_label,
+        vehicle: s.vehicle.clone(),
+        vehicle_code: if prep.params.has_trailer() { "B" } else { "A" }.into(),
+        controller: s
+            .label
+            .clone()
+            .unwrap_or_else(|| s.controller.kind().to_string()),
+        tracking_point: serde_json::to_value(s.controller.tracking_point()).unwrap_or_default(),
+        tags: s.tags.clone(),
+        config_hash: config_hash(s),
+        config: serde_json::to_value(s).unwrap_or_default(),
+        attribution: road.provenance.attribution.clone(),
+        status: if out.failures.is_empty() {
+            Status::Passed
+        } else {
+            Status::Failed
+        },
+        failures: out.failures.clone(),
+        metrics: out
+            .metrics
+            .as_ref()
+            .and_then(|m| serde_json::to_value(m).ok()),
+        events: serde_json::to_value(&out.trace.events).unwrap_or_default(),
+    }
+}
+
+/// The line every plot and table built from a road must carry.
+pub fn footer_for(prep: &Prepared) -> String {
+    let p = &prep.road.provenance;
+    match (&p.attribution, p.synthetic) {
+        (Some(a), _) => a.clone(),
+        (None, true) => format!("{}: synthetic stand-in, not survey data", prep.road.name),
+        (None, false) => String::new(),
+    }
+}
+
+/// Run (a shard of) a suite. Every scenario is prepared first, so a bad file fails before any
+/// physics runs; then scenarios run in parallel and `results.json` is rewritten after each.
+pub fn run_suite(
+    suite: &Suite,
+    opts: &RunOptions,
+    interrupt: &AtomicBool,
+) -> Result<SuiteOutcome, RunnerError> {
+    let wall = Instant::now();
+    let out_dir = opts.out_dir.clone();
+    std::fs::create_dir_all(&out_dir).map_err(|e| RunnerError::OutDir {
+        path: out_dir.clone(),
+        source: e,
+    })?;
+    let selected: Vec<&Scenario> = suite
+        .scenarios
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| opts.shard.is_none_or(|sh| k % sh.count == sh.index))
+        .map(|(_, s)| s)
+        .collect();
+    let prepared: Vec<Prepared> = selected
+        .iter()
+        .map(|s| Prepared::new(s))
+        .collect::<Result<_, _>>()?;
+    // Recordings open before any physics runs, so an unwritable path or an unreachable viewer
+    // fails early; runs that share a recording name share one recorder.
+    let recordings = open_recordings(&prepared, &opts.rerun, &out_dir)?;
+
+    let physics_dt_s = prepared.first().map_or(0.001, |p| p.scenario.physics.dt_s);
+    let results = Mutex::new(SuiteResults {
+        schema_version: report::results::SCHEMA_VERSION,
+        suite: suite.name.clone(),
+        description: suite.description.clone(),
+        truckbench_version: env!("CARGO_PKG_VERSION").into(),
+        git_revision: git_revision(),
+        physics_dt_s,
+        shard: opts.shard.map(|s| format!("{}/{}", s.index, s.count)),
+        report: suite.report.clone(),
+        runs: Vec::new(),
+        timing: TimingSection {
+            machine: machine(),
+            jobs: opts.jobs,
+            ..Default::default()
+        },
+    });
+    let multi = MultiProgress::new();
+    if !opts.progress {
+        multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let style = ProgressStyle::with_template("{prefix:>32} [{bar:30}] {percent:>3}% {msg}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.max(1))
+        .build()
+        .map_err(|e| RunnerError::Threads {
+            jobs: opts.jobs,
+            source: e,
+        })?;
+    let errors: Mutex<Vec<RunnerError>> = Mutex::new(Vec::new());
+    pool.install(|| {
+        prepared.par_iter().for_each(|prep| {
+            if interrupt.load(Ordering::Relaxed) {
+                return;
+            }
+            let bar = multi.add(ProgressBar::new(100));
+            bar.set_style(style.clone());
+            bar.set_prefix(prep.scenario.name.clone());
+            let outcome = crate::sim::run_with_progress(prep, interrupt, |frac| {
+                bar.set_position((frac * 100.0) as u64)
+            });
+            let out = match outcome {
+                Ok(o) => o,
+                Err(e) => {
+                    bar.abandon_with_message("error");
+                    if let Ok(mut v) = errors.lock() {
+                        v.push(e.into());
+                    }
+                    return;
+                }
+            };
+            if out.interrupted {
+                bar.abandon_with_message("interrupted");
+                return;
+            }
+            bar.finish_with_message(if out.failures.is_empty() {
+                "passed"
+            } else {
+                "FAILED"
+            });
+            let row = run_result(prep, &out);
+            let footer = footer_for(prep);
+            let mut side_errors: Vec<RunnerError> = Vec::new();
+            // Results first: plots and recordings are extras that must never cost the numbers.
+            if let Ok(mut res) = results.lock() {
+                res.runs.push(row);
+                res.runs.sort_by(|a, b| a.name.cmp(&b.name));
+                res.timing.runs.insert(
+                    prep.scenario.name.clone(),
+                    serde_json::to_value(out.timing).unwrap_or_default(),
+                );
+                if let Err(e) = res.write(&out_dir) {
+                    side_errors.push(e.into());
+                }
+            }
+            if suite.report.run_plots {
+                let plots = out_dir.join("plots");
+                if let Err(e) = std::fs::create_dir_all(&plots)
+                    .map_err(|e| ReportError::Io {
+                        path: plots.clone(),
+                        source: e,
+                    })
+                    .and_then(|_| {
+                        report::plots::plot_run(
+                            &out.trace,
+                            &prep.road,
+                            &plots,
+                            &prep.scenario.name,
+                            &footer,
+                        )
+                        .map(|_| ())
+                    })
+                {
+                    side_errors.push(e.into());
+                }
+            }
+            if let Err(e) = record(&recordings, prep, &out) {
+                side_errors.push(e.into());
+            }
+            if let Ok(mut v) = errors.lock() {
+                v.extend(side_errors);
+            }
+        });
+    });
+    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    results.timing.total_wall_s = wall.elapsed().as_secs_f64();
+    results.write(&out_dir)?;
+    report::write_report(&results, &out_dir)?;
+    if let Some(e) = errors
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_iter()
+        .next()
+    {
+        return Err(e);
+    }
+    Ok(SuiteOutcome {
+        results,
+        out_dir,
+        interrupted: interrupt.load(Ordering::Relaxed),
+    })
+}
+
+/// A recorder shared by the runs of one recording group, closed when its last run is logged.
+struct Recording {
+    recorder: Option<Recorder>,
+    remaining: usize,
+}
+
+fn recording_key(s: &Scenario) -> &str {
+    s.recording.as_deref().unwrap_or(&s.name)
+}
+
+fn open_recordings(
+    prepared: &[Prepared],
+    mode: &RerunMode,
+    out_dir: &Path,
+) -> Result<BTreeMap<String, Mutex<Recording>>, RunnerError> {
+    let mut out: BTreeMap<String, Mutex<Recording>> = BTreeMap::new();
+    for prep in prepared {
+        let key = recording_key(&prep.scenario);
+        if let Some(g) = out.get_mut(key) {
+            if let Ok(g) = g.get_mut() {
+                g.remaining += 1;
+            }
+            continue;
+        }
+        let mut recorder = Recorder::open(mode, out_dir, key)?;
+        if let Some(r) = recorder.as_mut() {
+            r.log_road(&prep.road, &prep.mesh)?;
+        }
+        out.insert(
+            key.to_string(),
+            Mutex::new(Recording {
+                recorder,
+                remaining: 1,
+            }),
+        );
+    }
+    Ok(out)
+}
+
+fn record(
+    recordings: &BTreeMap<String, Mutex<Recording>>,
+    prep: &Prepared,
+    out: &RunOutput,
+) -> Result<(), RecordError> {
+    let Some(group) = recordings.get(recording_key(&prep.scenario)) else {
+        return Ok(());
+    };
+    let Ok(mut g) = group.lock() else {
+        return Ok(());
+    };
+    g.remaining = g.remaining.saturating_sub(1);
+    if let Some(r) = g.recorder.as_mut() {
+        r.log_run(
+            &prep.scenario.name,
+            &out.trace,
+            &crate::sim::body_boxes(&prep.params),
+            &prep.road,
+        )?;
+    }
+    if g.remaining == 0 {
+        if let Some(r) = g.recorder.take() {
+            r.finish()?;
+        }
+    }
+    Ok(())
+}
+
+/// Merge shard directories into `out_dir` and write the combined report.
+pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, RunnerError> {
+    let parts = dirs
+        .iter()
+        .map(|d| SuiteResults::read(&d.join("results.json")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let merged = SuiteResults::merge(parts)?;
+    std::fs::create_dir_all(out_dir).map_err(|e| RunnerError::OutDir {
+        path: out_dir.to_path_buf(),
+        source: e,
+    })?;
+    merged.write(out_dir)?;
+    report::write_report(&merged, out_dir)?;
+    Ok(merged)
+}
+
+fn file_stem(s: &str) -> String {
+    Path::new(s)
+        .file_stem()
+        .and_then(|x| x.to_str())
+        .unwrap_or(s)
+        .to_string()
+}
+
+/// A one-scenario suite from `truckbench run` arguments: a road (shipped or file), a vehicle
+/// file, a controller type or JSON file, a constant speed in km/h or a speed CSV.
+pub fn single_run_suite(
+    road: &str,
+    vehicle: &str,
+    controller: &str,
+    speed: &str,
+    lut: Option<&str>,
+) -> Result<Suite, RunnerError> {
+    let controller_cfg = if Path::new(controller).is_file() {
+        let text = std::fs::read_to_string(controller).map_err(|e| SimError::Io {
+            path: controller.into(),
+            source: e,
+        })?;
+        ControllerConfig::from_json(&text).map_err(SimError::from)?
+    } else {
+        serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
+            SimError::Config(format!(
+                "--controller '{controller}': {e} (give a controller type or a JSON file)"
+            ))
+        })?
+    };
+    let speed_profile = match speed.parse::<f64>() {
+        Ok(kmh) => SpeedProfile::Constant {
+            kmh,
+            curvature_cap: Some(Default::default()),
+        },
+        Err(_) if Path::new(speed).is_file() => SpeedProfile::Csv {
+            path: speed.into(),
+            curvature_cap: Some(Default::default()),
+        },
+        Err(_) => {
+            return Err(SimError::Config(format!(
+                "--speed '{speed}': neither a number (km/h) nor an existing CSV file"
+            ))
+            .into());
+        }
+    };
+    speed_profile.validate().map_err(SimError::from)?;
+    let default_lut = crate::sim::resolve_path(vehicle).with_extension("lut.json");
+    let lut = lut.map(String::from).or_else(|| {
+        (controller_cfg.uses_lut() && default_lut.is_file())
+            .then(|| default_lut.display().to_string())
+    });
+    let name = format!(
+        "{}_{}_{}",
+        file_stem(road),
+        file_stem(vehicle),
+        controller_cfg.kind()
+    );
+    let scenario = Scenario {
+        name,
+        road: road.into(),
+        vehicle: vehicle.into(),
+        controller: controller_cfg,
+        label: None,
+        recording: None,
+        lut,
+        speed: speed_profile,
+        start_station_m: 0.0,
+        initial_offset_m: 0.0,
+        end_station_m: None,
+        duration_s: None,
+        physics: Default::default(),
+        metrics: Default::default(),
+        tags: vec!["run".into()],
+        seed: 0,
+    };
+    Ok(Suite {
+        name: "run".into(),
+        description: "a single scenario from `truckbench run`".into(),
+        scenarios: vec![scenario],
+        report: crate::sim::ReportSpec {
+            run_plots: true,
+            ..Default::default()
+        },
+    })
+}

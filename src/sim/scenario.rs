@@ -1,0 +1,314 @@
+//! Scenario and suite files: what to drive, with what, how fast and for how long.
+//!
+//! A suite file is JSON: `defaults` (any scenario fields), then `scenarios`, each merged over the
+//! defaults; a scenario may carry a `sweep` that expands it into one scenario per value of one
+//! field (the tracking-point study sweeps the tracking point in 0.5 m steps).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::SimError;
+use crate::control::ControllerConfig;
+use crate::control::speed::SpeedProfile;
+use crate::metrics::MetricsConfig;
+use crate::vehicle::PlantConfig;
+
+/// One closed-loop run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Unique within a suite; names the output files.
+    pub name: String,
+    /// A shipped road name (see `roads/`) or a path to any road file the road module reads.
+    pub road: String,
+    /// Vehicle parameter file, relative to the crate root or absolute.
+    pub vehicle: String,
+    /// Lateral controller and its parameters (tracking point included).
+    pub controller: ControllerConfig,
+    /// Display name of the controller variant in tables (e.g. "clothoid, no Fréchet").
+    /// Default: the controller type.
+    #[serde(default)]
+    pub label: Option<String>,
+    /// Runs that share a recording name go into one .rrd under separate entity paths, so their
+    /// series overlay (the controllers suite). Default: the scenario name.
+    #[serde(default)]
+    pub recording: Option<String>,
+    /// Curvature-to-steer table (`vehicles/<v>.lut.json`) for controllers that use one; without
+    /// it the controller uses its kinematic/understeer map.
+    #[serde(default)]
+    pub lut: Option<String>,
+    /// Target speed: constant, table over station, with an optional lateral-acceleration cap.
+    pub speed: SpeedProfile,
+    /// Start station of the steer axle, m. Default 0; the run starts at least far enough in for
+    /// the whole vehicle to stand on the road (its rear extent + 5 m).
+    #[serde(default)]
+    pub start_station_m: f64,
+    /// Initial lateral offset of the vehicle from the centreline (+ left), m. Default 0.
+    #[serde(default)]
+    pub initial_offset_m: f64,
+    /// Stop when the tracking point passes this station, m. Default: road length − 20 m.
+    #[serde(default)]
+    pub end_station_m: Option<f64>,
+    /// Stop after this much simulated time, s. Default: no limit (the station ends the run).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Physics settings (dt 1 ms by default, vehicle-physics.md §2.3).
+    #[serde(default)]
+    pub physics: PlantConfig,
+    /// Metric windows and lane width.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+    /// Labels that place the run in report tables: `paper`, `tracking_point_study`, `ablation`, …
+    #[serde(default)]
+    pub tags: Vec<String>,
+    /// Seed for anything random (nothing in the loop is random today; recorded for sweeps).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Expand one scenario over values of one field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    /// Dotted path of the field to set, e.g. `controller.tracking_point.behind_steer_axle_m`.
+    pub field: String,
+    pub values: Vec<Value>,
+    /// Appended to the scenario name; `{}` is replaced by the value (or its label).
+    pub name_suffix: String,
+    /// One display label per value (e.g. controller variants); also becomes the run's `label`.
+    #[serde(default)]
+    pub labels: Option<Vec<String>>,
+}
+
+/// What a suite asks the report to contain.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// Table of published vs simulated RMS figures (runs tagged `paper`).
+    #[serde(default)]
+    pub published_comparison: bool,
+    /// Tracking-point study table and plot (runs tagged `tracking_point_study`).
+    #[serde(default)]
+    pub tracking_point_study: bool,
+    /// Per-controller comparison table and bars (runs tagged `controllers`).
+    #[serde(default)]
+    pub controller_comparison: bool,
+    /// Per-run plots (path, speed, lateral acceleration, CTE).
+    #[serde(default = "yes")]
+    pub run_plots: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A suite as loaded and expanded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suite {
+    pub name: String,
+    pub description: String,
+    pub scenarios: Vec<Scenario>,
+    pub report: ReportSpec,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SuiteFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    defaults: Value,
+    scenarios: Vec<Value>,
+    #[serde(default)]
+    report: ReportSpec,
+}
+
+/// Directory of the shipped suites.
+pub fn suites_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/suites")
+}
+
+/// The crate root: relative paths in scenario files resolve against it.
+pub fn crate_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Resolve a path given in a scenario (relative paths are relative to the crate root, so suites
+/// run from any working directory).
+pub fn resolve_path(p: &str) -> PathBuf {
+    let path = Path::new(p);
+    if path.is_absolute() || path.exists() {
+        path.to_path_buf()
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+    }
+}
+
+impl Suite {
+    /// Load a shipped suite by name (`paper`, `controllers`, `quick`) or a suite file by path.
+    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+        let shipped = suites_dir().join(format!("{name_or_path}.json"));
+        let path = if shipped.exists() {
+            shipped
+        } else {
+            PathBuf::from(name_or_path)
+        };
+        if !path.exists() {
+            let mut names: Vec<String> = std::fs::read_dir(suites_dir())
+                .map(|d| {
+                    d.filter_map(|e| e.ok())
+                        .filter_map(|e| {
+                            let p = e.path();
+                            (p.extension()? == "json")
+                                .then(|| p.file_stem()?.to_str().map(String::from))?
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            names.sort();
+            return Err(SimError::Config(format!(
+                "no suite named or at '{name_or_path}'; shipped suites: {}",
+                names.join(", ")
+            )));
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| SimError::Io {
+            path: path.clone(),
+            source: e,
+        })?;
+        Self::parse(&text, &path)
+    }
+
+    /// Parse suite text; `origin` names the file in errors.
+    pub fn parse(text: &str, origin: &Path) -> Result<Self, SimError> {
+        let file: SuiteFile = serde_json::from_str(text).map_err(|e| SimError::Json {
+            path: origin.to_path_buf(),
+            what: "suite".into(),
+            source: e,
+        })?;
+        let mut scenarios = Vec::new();
+        for (i, raw) in file.scenarios.into_iter().enumerate() {
+            let mut merged = file.defaults.clone();
+            if merged.is_null() {
+                merged = Value::Object(Default::default());
+            }
+            merge(&mut merged, raw);
+            let sweep = match merged.as_object_mut().and_then(|o| o.remove("sweep")) {
+                Some(v) => Some(serde_json::from_value::<Sweep>(v).map_err(|e| {
+                    SimError::Config(format!("{}: scenario {i}: sweep: {e}", origin.display()))
+                })?),
+                None => None,
+            };
+            let variants = match sweep {
+                None => vec![merged],
+                Some(sw) => expand(&merged, &sw).map_err(|e| {
+                    SimError::Config(format!("{}: scenario {i}: {e}", origin.display()))
+                })?,
+            };
+            for v in variants {
+                let label = v
+                    .get("name")
+                    .and_then(Value::as_str)
+                    .unwrap_or("?")
+                    .to_string();
+                let scn: Scenario = serde_json::from_value(v).map_err(|e| {
+                    SimError::Config(format!(
+                        "{}: scenario {i} ('{label}'): {e}",
+                        origin.display()
+                    ))
+                })?;
+                scenarios.push(scn);
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        for s in &scenarios {
+            if !seen.insert(s.name.as_str()) {
+                return Err(SimError::Config(format!(
+                    "{}: two scenarios are named '{}'",
+                    origin.display(),
+                    s.name
+                )));
+            }
+        }
+        Ok(Self {
+            name: file.name,
+            description: file.description,
+            scenarios,
+            report: file.report,
+        })
+    }
+}
+
+/// Deep-merge `over` into `base` (objects merge key by key; anything else replaces).
+fn merge(base: &mut Value, over: Value) {
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (k, v) in o {
+                merge(b.entry(k).or_insert(Value::Null), v);
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<Value>, String> {
+    if sweep.values.is_empty() {
+        return Err(format!("sweep over '{}' has no values", sweep.field));
+    }
+    if let Some(l) = &sweep.labels {
+        if l.len() != sweep.values.len() {
+            return Err(format!(
+                "sweep over '{}': {} labels for {} values",
+                sweep.field,
+                l.len(),
+                sweep.values.len()
+            ));
+        }
+    }
+    let keys: Vec<&str> = sweep.field.split('.').collect();
+    sweep
+        .values
+        .iter()
+        .enumerate()
+        .map(|(i, val)| {
+            let mut v = base.clone();
+            let mut cur = &mut v;
+            for k in &keys {
+                cur = cur
+                    .as_object_mut()
+                    .ok_or_else(|| {
+                        format!(
+                            "sweep field '{}': '{k}' is not inside an object",
+                            sweep.field
+                        )
+                    })?
+                    .entry(k.to_string())
+                    .or_insert(Value::Null);
+            }
+            *cur = val.clone();
+            let label = sweep.labels.as_ref().map(|l| l[i].clone());
+            let shown = match (&label, val) {
+                (Some(l), _) => l.clone(),
+                (None, Value::String(s)) => s.clone(),
+                (None, other) => other.to_string(),
+            };
+            let name = v
+                .get("name")
+                .and_then(Value::as_str)
+                .unwrap_or("")
+                .to_string();
+            if let Some(o) = v.as_object_mut() {
+                o.insert(
+                    "name".into(),
+                    Value::String(name + &sweep.name_suffix.replace("{}", &shown)),
+                );
+                if let Some(l) = label {
+                    o.insert("label".into(), Value::String(l));
+                }
+            }
+            Ok(v)
+        })
+        .collect()
+}
