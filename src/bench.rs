@@ -8,7 +8,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::control::ControllerConfig;
-use crate::control::speed::SpeedProfile;
+use crate::control::speed::{CurvatureCap, SpeedProfile};
 use crate::runner::{self, RunOptions, RunnerError};
 use crate::sim::{self, Prepared, Scenario, Suite};
 
@@ -106,9 +106,13 @@ fn scenario(
         label: None,
         recording: None,
         lut: uses_lut.then_some(lut),
+        // The paper suite's Cabbage Hill profile: 89 km/h capped at 0.75 m/s² (mean ≈ 75 km/h).
         speed: SpeedProfile::Constant {
             kmh: 89.0,
-            curvature_cap: Some(Default::default()),
+            curvature_cap: Some(CurvatureCap {
+                lat_accel_max_mps2: 0.75,
+                ..Default::default()
+            }),
         },
         start_station_m: 0.0,
         initial_offset_m: 0.0,

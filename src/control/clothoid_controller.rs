@@ -199,10 +199,10 @@ pub struct ClothoidConfig {
     /// f_P(v, κ); kinematic by default, `lut` for the paper's empirical tables [PUB].
     pub curvature_map: CurvatureMapConfig,
     pub kappa0_source: Kappa0Source,
-    /// Preview τ_p in κ_cmd = κ0 + c·v·τ_p, 0.1 s: §3.3 [ENG] allows 0.1 s "when the actuator
-    /// lag is significant", and the plant's is (0.05 s delay + 0.1 s lag). Measured on the
-    /// rapier tractor-semitrailer, I-5 at 89 km/h: τ_p = T_s = 0.01 s oscillates and rolls over
-    /// within 40 s; 0.1 s gives 0.040 m RMS steer-axle CTE.
+    /// Preview τ_p in κ_cmd = κ0 + c·v·τ_p, 0.2 s [ENG]: §3.3 takes τ_p = T_s, or longer "when
+    /// the actuator lag is significant", and the plant's is (0.05 s delay + 0.1 s lag). Measured
+    /// on the rapier plant at 89 km/h: 0.01 s oscillates and rolls over within 40 s on I-5;
+    /// 0.1 s holds I-5 (0.029 m RMS) but not Cabbage Hill; 0.2 s holds both (0.03–0.05 m RMS).
     pub preview_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
@@ -223,7 +223,7 @@ impl Default for ClothoidConfig {
             tracking_point: TrackingPoint::SteerAxle,
             curvature_map: CurvatureMapConfig::Kinematic,
             kappa0_source: Kappa0Source::Commanded,
-            preview_s: 0.1,
+            preview_s: 0.2,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
             tangential_check: TangentialCheckConfig::default(),

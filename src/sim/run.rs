@@ -178,8 +178,12 @@ struct Tracker {
 }
 
 impl Tracker {
-    fn new() -> Self {
-        Self { s_prev: None }
+    /// Seeded with the start station: a global first search can land on an overlapping lap
+    /// (the two-lap figure-eight) for points behind the steer axle.
+    fn new(start_station_m: f64) -> Self {
+        Self {
+            s_prev: Some(start_station_m),
+        }
     }
     fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
         let pr = road.project(
@@ -244,7 +248,7 @@ pub fn run_with_progress(
 
     let mut samples = Vec::new();
     let mut events = Vec::new();
-    let mut trackers: [Tracker; 5] = std::array::from_fn(|_| Tracker::new());
+    let mut trackers: [Tracker; 5] = std::array::from_fn(|_| Tracker::new(start_station));
     let mut saturated = [false; 3];
     let mut interrupted = false;
     let mut tick: usize = 0;
