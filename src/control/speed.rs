@@ -287,6 +287,23 @@ pub struct LongitudinalParams {
     pub max_brake_force_n: f64,
 }
 
+impl LongitudinalParams {
+    /// Feed-forward data read off a vehicle file: whole-vehicle mass and drag, the steer tyres'
+    /// rolling resistance, brakes up to μ·m·g with μ = 0.85 (the paper's asphalt, S-06).
+    pub fn for_vehicle(p: &crate::vehicle::VehicleParams) -> Self {
+        let t = &p.tractor;
+        let mass_kg = p.total_mass_kg();
+        Self {
+            mass_kg,
+            drag_area_m2: t.aero.cda_m2,
+            air_density_kgpm3: t.aero.air_density_kgpm3,
+            rolling_resistance: t.steer_axle.tyre.rolling_resistance,
+            max_drive_force_n: t.powertrain.max_drive_force_n,
+            max_brake_force_n: 0.85 * mass_kg * G_MPS2,
+        }
+    }
+}
+
 /// PI gains (normalised by mass so one set fits tractor and combination).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

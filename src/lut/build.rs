@@ -182,21 +182,6 @@ struct Run {
     logs: Vec<PointLog>,
 }
 
-/// Feed-forward data of the speed controller: whole-vehicle mass and drag, the steer tyres'
-/// rolling resistance, brakes up to μ·m·g on the pad (friction 0.85, vehicle-physics.md §6.1).
-fn longitudinal_params(params: &VehicleParams) -> LongitudinalParams {
-    let t = &params.tractor;
-    let mass_kg = params.total_mass_kg();
-    LongitudinalParams {
-        mass_kg,
-        drag_area_m2: t.aero.cda_m2,
-        air_density_kgpm3: t.aero.air_density_kgpm3,
-        rolling_resistance: t.steer_axle.tyre.rolling_resistance,
-        max_drive_force_n: t.powertrain.max_drive_force_n,
-        max_brake_force_n: 0.85 * mass_kg * super::G_MPS2,
-    }
-}
-
 /// A conservative steady radius bound for sizing the pad: kinematic radius grown by an
 /// understeer 2.5× the baseline tractor's (vehicle-physics.md §8.2, K = 7.9e-4 rad/(m/s²)).
 fn radius_bound_m(wheelbase_m: f64, speed_mps: f64, steer_rad: f64) -> f64 {
@@ -227,9 +212,11 @@ fn run(
         speed_mps,
     };
     let mut plant = Plant::new(params, ground, start, plant_cfg)?;
-    let mut speed =
-        SpeedController::new(SpeedControlConfig::default(), longitudinal_params(params))
-            .map_err(|e| RunError::Other(e.into()))?;
+    let mut speed = SpeedController::new(
+        SpeedControlConfig::default(),
+        LongitudinalParams::for_vehicle(params),
+    )
+    .map_err(|e| RunError::Other(e.into()))?;
     let ticks_per_sample = ((p.sample_dt_s / plant_cfg.dt_s).round() as usize).max(1);
     let window = ((p.steady_window_s / p.sample_dt_s).round() as usize).max(1);
     let hold_from_s = p.settle_s + p.ramp_s;

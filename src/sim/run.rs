@@ -114,22 +114,10 @@ fn rear_extent_m(p: &VehicleParams) -> f64 {
     trailer.map_or(tractor, |t| t.max(tractor))
 }
 
-/// Road friction used to size the speed controller's brake authority (paper S-06).
-const ROAD_MU: f64 = 0.85;
-
 fn speed_controller(p: &VehicleParams) -> Result<SpeedController, SimError> {
-    let t = &p.tractor;
-    let mass_kg = p.total_mass_kg();
     Ok(SpeedController::new(
         SpeedControlConfig::default(),
-        LongitudinalParams {
-            mass_kg,
-            drag_area_m2: t.aero.cda_m2,
-            air_density_kgpm3: t.aero.air_density_kgpm3,
-            rolling_resistance: t.drive_axle.tyre.rolling_resistance,
-            max_drive_force_n: t.powertrain.max_drive_force_n,
-            max_brake_force_n: ROAD_MU * mass_kg * 9.81,
-        },
+        LongitudinalParams::for_vehicle(p),
     )?)
 }
 
