@@ -35,7 +35,7 @@ def rerun_cli() -> str:
 
 
 def check(path: pathlib.Path, runs: list[str]) -> list[str]:
-    import pyarrow as pa
+    import pyarrow.compute as pc
     import rerun as rr
     from rerun.experimental import RrdReader
 
@@ -70,7 +70,7 @@ def check(path: pathlib.Path, runs: list[str]) -> list[str]:
             if column is None:
                 problems.append(f"{entity}: no Scalars column")
                 continue
-            cte_values[entity].extend(v for v in pa.compute.list_flatten(column).to_pylist())
+            cte_values[entity].extend(v for v in pc.list_flatten(column).to_pylist())
 
     for entity in ROAD:
         if static_rows[entity] == 0:

@@ -17,10 +17,13 @@ use crate::road::{Road, RoadPoint};
 use crate::sim::{BodyBoxes, Trace};
 
 /// Rate of body transforms, wheel contacts, tracking and lookahead points. 50 Hz is smooth at
-/// playback speed and halves the largest per-step payload against the 100 Hz trace.
+/// playback speed and halves the largest per-step payload against the 100 Hz trace; the
+/// scalar series keep the full trace rate.
 pub const POSE_RATE_HZ: f64 = 50.0;
-/// Rate of the plan (clothoid) strips: the biggest per-row payload (tens of points per plan).
-pub const PLAN_RATE_HZ: f64 = 10.0;
+/// Rate of the plan (clothoid) strips, the biggest per-row payload (tens of points each).
+/// Measured on a 46,000-sample run with 40-point plans: 29.2 MB at 10 Hz, 31.5 MB at 20 Hz
+/// (tests/record_size.rs), so 20 Hz costs little against the 100 MB budget.
+pub const PLAN_RATE_HZ: f64 = 20.0;
 
 /// Centreline and lane edges are sampled at least this densely (the 5 m survey spacing would
 /// show chords on hairpins).
@@ -53,12 +56,13 @@ impl Recorder {
     ) -> Result<Option<Self>, RecordError> {
         // One application per scenario: the viewer keeps one layout per application, and the
         // layouts of two scenarios (their run names) differ.
-        let app_id = rerun::ApplicationId::try_new(format!("truckbench_{scenario}")).map_err(|e| {
-            RecordError::Open {
-                target: scenario.to_owned(),
-                message: e.to_string(),
-            }
-        })?;
+        let app_id =
+            rerun::ApplicationId::try_new(format!("truckbench_{scenario}")).map_err(|e| {
+                RecordError::Open {
+                    target: scenario.to_owned(),
+                    message: e.to_string(),
+                }
+            })?;
         let builder = RecordingStreamBuilder::new(app_id)
             .recording_name(scenario)
             // The user asked for a recording: an inherited RERUN=off must not silently drop it.
@@ -221,7 +225,10 @@ impl Recorder {
             message,
         };
         let layout = blueprint::send(&self.rec, &self.runs).map_err(finish_error);
-        let flushed = self.rec.flush_blocking().map_err(|e| finish_error(e.to_string()));
+        let flushed = self
+            .rec
+            .flush_blocking()
+            .map_err(|e| finish_error(e.to_string()));
         // Dropping the last handle closes the sink (the file sink writes its footer then), so
         // the data is complete on disk even when the layout failed.
         let Self { rec, path, .. } = self;
