@@ -3,7 +3,10 @@
 //! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] →
 //! [`sim`] (the closed loop) → [`metrics`] → `report` and `record`.
 
-pub mod road;
 pub mod control;
-pub mod sim;
+pub mod metrics;
+pub mod report;
 pub mod record;
+pub mod road;
+pub mod sim;
+pub mod vehicle;
