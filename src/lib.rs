@@ -5,8 +5,8 @@
 
 pub mod control;
 pub mod metrics;
-pub mod report;
 pub mod record;
+pub mod report;
 pub mod road;
 pub mod sim;
 pub mod vehicle;
