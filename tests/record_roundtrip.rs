@@ -186,6 +186,22 @@ fn logging_the_same_run_twice_is_an_error_not_an_overwrite() {
 }
 
 #[test]
+fn a_run_that_failed_at_the_first_step_still_records_its_events() {
+    let dir = tempdir("empty");
+    let road = synth::arc_road(400.0, 100.0);
+    let mut trace = synth::trace(&road, 0, true);
+    trace.events.truncate(1);
+    let mut rec = Recorder::open(&RerunMode::Save, &dir, "empty")
+        .unwrap()
+        .unwrap();
+    rec.log_run("clothoid", &trace, &synth::boxes(true), &road)
+        .unwrap();
+    let contents = RecordingContents::read(&rec.finish().unwrap().unwrap()).unwrap();
+    assert_eq!(rows_on(&contents, "/runs/clothoid/events", "sim_time"), 1);
+    assert!(contents.rows("/runs/clothoid/tractor").is_none());
+}
+
+#[test]
 fn unwritable_output_directory_fails_when_opening_before_any_simulation() {
     let dir = tempdir("unwritable");
     let file = dir.join("not_a_directory");

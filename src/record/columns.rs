@@ -315,6 +315,9 @@ impl RunWriter<'_> {
     fn write_points(&self, road: &Road) -> Result<(), RecordError> {
         let samples = &self.trace.samples;
         let rows = &self.pose_rows;
+        if rows.is_empty() {
+            return Ok(());
+        }
 
         let entity = run_path(self.run, "wheel_contacts");
         let contacts = rows
