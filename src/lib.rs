@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod control;
+pub mod fsutil;
 pub mod lut;
 pub mod metrics;
 pub mod record;

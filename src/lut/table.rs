@@ -1,8 +1,7 @@
 //! The table file `vehicles/<v>.lut.json`: measured steady-state curvature per (tracking point,
 //! speed, steer), with the residuals, flags and the provenance needed to tell when it is stale.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -281,38 +280,8 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
-/// Write `bytes` to a temp file next to `path`, then rename over it; the temp file is removed on failure.
+/// Atomic write (see [`crate::fsutil::write_atomically`]) with the LUT error type.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), LutError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| LutError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
-        })?
-        .to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let io_err = |source| LutError::Io {
-        path: tmp.clone(),
-        source,
-    };
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| {
-            f.write_all(bytes)?;
-            f.sync_all()
-        })
-        .map_err(io_err)
-        .and_then(|()| {
-            std::fs::rename(&tmp, path).map_err(|source| LutError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    crate::fsutil::write_atomically(path, bytes)
+        .map_err(|(path, source)| LutError::Io { path, source })
 }

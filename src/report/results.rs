@@ -126,13 +126,8 @@ impl SuiteResults {
     }
 }
 
-/// Write a file through a temporary sibling and a rename.
+/// Atomic write (see [`crate::fsutil::write_atomically`]) with the report error type.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    let io = |e| ReportError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    crate::fsutil::write_atomically(path, bytes)
+        .map_err(|(path, source)| ReportError::Io { path, source })
 }
