@@ -236,6 +236,26 @@ fn discrete_frechet_matches_the_recursive_reference() {
     }
 }
 
+/// The controller's case: a plan and a path sampled at the same step that run side by side,
+/// where the banded evaluation prunes most of the table; it must still be exact.
+#[test]
+fn discrete_frechet_is_exact_on_near_parallel_curves() {
+    let mut rng = Rng(777);
+    for _ in 0..200 {
+        let n = 2 + (rng.next() * 60.0) as usize;
+        let m = 2 + (rng.next() * 60.0) as usize;
+        let (offset, bend) = (rng.range(-1.0, 1.0), rng.range(-0.02, 0.02));
+        let curve = |k: usize, len: usize, lateral: f64, rng: &mut Rng| {
+            let x = 15.0 * k as f64 / (len - 1) as f64;
+            Point2::new(x, lateral + bend * x * x + rng.range(-0.05, 0.05))
+        };
+        let u: Vec<_> = (0..n).map(|k| curve(k, n, 0.0, &mut rng)).collect();
+        let v: Vec<_> = (0..m).map(|k| curve(k, m, offset, &mut rng)).collect();
+        let (a, b) = (discrete_frechet(&u, &v), frechet_recursive(&u, &v));
+        assert!((a - b).abs() < 1e-12, "{a} vs {b} for {n}×{m}");
+    }
+}
+
 #[test]
 fn lead_filter_step_response_matches_the_published_sequence() {
     let mut f = LeadFilter::new(1.0, 0.20, 0.05, 0.01);

@@ -208,7 +208,7 @@ impl LateralController for PurePursuit {
             PursuitLaw::Fixed(c) => c.lookahead_m,
             PursuitLaw::Adaptive(c) => c.lookahead_m(
                 obs.speed_mps,
-                obs.road.eval(pr.s_m).curvature_1pm,
+                obs.road.eval_plan(pr.s_m).curvature_1pm,
                 pr.lateral_m,
             ),
         };

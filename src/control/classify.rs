@@ -5,7 +5,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ControlError, SegmentClass, invalid, non_negative, positive};
-use crate::road::Road;
+use std::collections::VecDeque;
+
+use crate::road::{PlanPoint, Road};
 
 /// Lookahead range per class, [lo, hi] in m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -173,11 +175,61 @@ impl ClassificationConfig {
 pub struct CurvatureEstimator {
     xs: Vec<f64>,
     ys: Vec<f64>,
+    grid: GridCache,
+}
+
+/// Road points on the absolute grid s = k·spacing, kept while the window slides over them: the
+/// online window moves a quarter metre per control step, so each step evaluates about one new
+/// point instead of the whole window.
+#[derive(Debug, Clone, Default)]
+struct GridCache {
+    /// Spacing the points were computed for.
+    spacing_bits: u64,
+    first: i64,
+    points: VecDeque<PlanPoint>,
+}
+
+impl GridCache {
+    const CAPACITY: usize = 1024;
+
+    /// Drop the points unless they belong to this road and spacing (one evaluation: the
+    /// estimator may be handed another road at any call).
+    fn revalidate(&mut self, road: &Road, spacing_m: f64) {
+        let same = self.spacing_bits == spacing_m.to_bits()
+            && self
+                .points
+                .front()
+                .is_some_and(|p| *p == road.eval_plan(self.first as f64 * spacing_m));
+        if !same {
+            self.spacing_bits = spacing_m.to_bits();
+            self.points.clear();
+        }
+    }
+
+    fn point(&mut self, road: &Road, k: i64, spacing_m: f64) -> PlanPoint {
+        let end = self.first + self.points.len() as i64;
+        if self.points.is_empty() || k < self.first || k > end {
+            self.first = k;
+            self.points.clear();
+        }
+        let i = k - self.first;
+        if let Some(p) = self.points.get(i as usize) {
+            return *p;
+        }
+        let p = road.eval_plan(k as f64 * spacing_m);
+        self.points.push_back(p);
+        if self.points.len() > Self::CAPACITY {
+            self.points.pop_front();
+            self.first += 1;
+        }
+        p
+    }
 }
 
 impl CurvatureEstimator {
-    /// κ̂ = max |κ(x)| of the fitted cubic/quintic over [s0, s0 + length] sampled every
-    /// `cfg.fit_spacing_m`, chaining windows at `cfg.chain_above_rad` of heading change.
+    /// κ̂ = max |κ(x)| of the fitted cubic/quintic over [s0, s0 + length], sampled at s0, on the
+    /// absolute grid k·`cfg.fit_spacing_m` inside, and at the end; windows are chained at
+    /// `cfg.chain_above_rad` of heading change.
     pub fn max_abs_curvature(
         &mut self,
         road: &Road,
@@ -185,33 +237,45 @@ impl CurvatureEstimator {
         length_m: f64,
         cfg: &ClassificationConfig,
     ) -> f64 {
+        let spacing = cfg.fit_spacing_m;
+        self.grid.revalidate(road, spacing);
         let s_end = (s0_m + length_m).min(road.length_m());
         let mut start = s0_m.clamp(0.0, road.length_m());
         let mut kappa_hat: f64 = 0.0;
         while start < s_end - 1e-9 {
-            let origin = road.eval(start);
+            let origin = road.eval_plan(start);
             let (sh, ch) = origin.heading_rad.sin_cos();
             self.xs.clear();
             self.ys.clear();
             let mut s = start;
+            let mut rp = origin;
+            // Next grid index strictly after `start`.
+            let mut k = (start / spacing).floor() as i64 + 1;
+            if k as f64 * spacing - start < 1e-9 {
+                k += 1;
+            }
             let mut dtheta_max: f64 = 0.0;
             loop {
-                let rp = road.eval(s);
                 let dtheta = (rp.heading_rad - origin.heading_rad).abs();
                 if dtheta > cfg.chain_above_rad && self.xs.len() >= 6 {
                     break;
                 }
                 dtheta_max = dtheta_max.max(dtheta);
-                let (dx, dy) = (
-                    rp.position.x - origin.position.x,
-                    rp.position.y - origin.position.y,
-                );
-                self.xs.push(ch * dx + sh * dy);
-                self.ys.push(-sh * dx + ch * dy);
+                let d = rp.position - origin.position;
+                self.xs.push(ch * d.x + sh * d.y);
+                self.ys.push(-sh * d.x + ch * d.y);
                 if s >= s_end - 1e-9 {
                     break;
                 }
-                s = (s + cfg.fit_spacing_m).min(s_end);
+                let s_grid = k as f64 * spacing;
+                if s_grid < s_end - 1e-9 {
+                    s = s_grid;
+                    rp = self.grid.point(road, k, spacing);
+                    k += 1;
+                } else {
+                    s = s_end;
+                    rp = road.eval_plan(s_end);
+                }
             }
             let degree = if dtheta_max > cfg.quintic_above_rad {
                 5
@@ -233,10 +297,10 @@ impl CurvatureEstimator {
         if n < degree + 2 {
             // Too few points for a fit (road end): fall back to the road's own curvature.
             return road
-                .eval(s_a)
+                .eval_plan(s_a)
                 .curvature_1pm
                 .abs()
-                .max(road.eval(s_b).curvature_1pm.abs());
+                .max(road.eval_plan(s_b).curvature_1pm.abs());
         }
         let scale = self
             .xs
@@ -260,7 +324,7 @@ impl CurvatureEstimator {
             }
         }
         let Some(b) = solve_normal(&mut a, m) else {
-            return road.eval(s_a).curvature_1pm.abs();
+            return road.eval_plan(s_a).curvature_1pm.abs();
         };
         self.xs
             .iter()
@@ -276,7 +340,8 @@ impl CurvatureEstimator {
                     pw *= t;
                 }
                 let (yp, ypp) = (d1 / scale, d2 / (scale * scale));
-                (ypp / (1.0 + yp * yp).powf(1.5)).abs()
+                let q = 1.0 + yp * yp;
+                (ypp / (q * q.sqrt())).abs()
             })
             .fold(0.0, f64::max)
     }

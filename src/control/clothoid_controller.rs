@@ -319,7 +319,10 @@ impl ClothoidConfig {
 /// curvature varies over tens of metres, the lookahead is ≤ 13.5 m).
 fn path_curvature_span(road: &crate::road::Road, s_m: f64, length_m: f64) -> (f64, f64) {
     (0..5)
-        .map(|k| road.eval(s_m + length_m * k as f64 / 4.0).curvature_1pm)
+        .map(|k| {
+            road.eval_plan(s_m + length_m * k as f64 / 4.0)
+                .curvature_1pm
+        })
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
             (lo.min(k), hi.max(k))
         })

@@ -277,12 +277,11 @@ impl Localiser {
 /// along the end tangent, so lookahead points never collapse onto the last node.
 pub(crate) fn path_pose(road: &Road, s_m: f64) -> (Point2<f64>, f64) {
     let len = road.length_m();
-    let rp = road.eval(s_m);
-    let p = Point2::new(rp.position.x, rp.position.y);
+    let rp = road.eval_plan(s_m);
     if s_m > len {
-        (p + rp.tangent() * (s_m - len), rp.heading_rad)
+        (rp.position + rp.tangent() * (s_m - len), rp.heading_rad)
     } else {
-        (p, rp.heading_rad)
+        (rp.position, rp.heading_rad)
     }
 }
 

@@ -24,6 +24,27 @@ pub struct Node {
     pub superelevation: f64,
 }
 
+/// The centreline's ground-plane geometry at a station: what a lateral controller needs, without
+/// the elevation and cross-slope work of [`RoadPoint`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanPoint {
+    pub position: Point2<f64>,
+    pub heading_rad: f64,
+    pub curvature_1pm: f64,
+}
+
+impl PlanPoint {
+    /// Unit tangent in the ground plane.
+    pub fn tangent(&self) -> Vector2<f64> {
+        unit_tangent(self.heading_rad)
+    }
+
+    /// Unit normal to the left of the tangent.
+    pub fn left_normal(&self) -> Vector2<f64> {
+        unit_tangent(self.heading_rad + std::f64::consts::FRAC_PI_2)
+    }
+}
+
 /// The centreline evaluated at a station.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoadPoint {
@@ -38,11 +59,11 @@ pub struct RoadPoint {
 impl RoadPoint {
     /// Unit tangent in the ground plane.
     pub fn tangent(&self) -> Vector2<f64> {
-        Vector2::new(self.heading_rad.cos(), self.heading_rad.sin())
+        unit_tangent(self.heading_rad)
     }
     /// Unit left normal in the ground plane, n = (−sin ψ, cos ψ).
     pub fn left_normal(&self) -> Vector2<f64> {
-        Vector2::new(-self.heading_rad.sin(), self.heading_rad.cos())
+        unit_tangent(self.heading_rad + std::f64::consts::FRAC_PI_2)
     }
     /// Road surface height at a lateral offset (+ left) across the section: z = z_c − e·y.
     pub fn surface_z_at(&self, lateral_m: f64) -> f64 {
@@ -65,8 +86,15 @@ pub struct Projection {
 #[derive(Debug, Clone)]
 pub struct Centreline {
     nodes: Vec<Node>,
+    /// (cos, sin) of each node's heading, computed once: evaluation needs them at every call.
+    node_dirs: Vec<(f64, f64)>,
     /// Nodes are uniformly spaced, so a station maps to a segment index in O(1).
     ds_m: f64,
+}
+
+fn unit_tangent(heading_rad: f64) -> Vector2<f64> {
+    let (sin, cos) = heading_rad.sin_cos();
+    Vector2::new(cos, sin)
 }
 
 /// Wrap an angle to (−π, π].
@@ -128,7 +156,18 @@ impl Centreline {
                 )));
             }
         }
-        Ok(Self { nodes, ds_m })
+        let node_dirs = nodes
+            .iter()
+            .map(|n| {
+                let (sin, cos) = n.heading_rad.sin_cos();
+                (cos, sin)
+            })
+            .collect();
+        Ok(Self {
+            nodes,
+            node_dirs,
+            ds_m,
+        })
     }
 
     /// Resample any sampled description onto the dense uniform grid. `eval` gives the exact
@@ -213,26 +252,52 @@ impl Centreline {
     /// Evaluate at a station; stations outside `[0, length]` are clamped.
     pub fn eval(&self, s_m: f64) -> RoadPoint {
         let (i, t) = self.locate(s_m);
+        let basis = HermiteBasis::at(t);
+        let plan = self.plan_at(i, &basis);
         let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
         let h = self.ds_m;
-        let (p, d1, d2) = quintic_xy(a, b, h, t);
-        let heading_rad = blend_heading(a.heading_rad, b.heading_rad, d1);
-        let speed2 = d1.norm_squared();
-        let curvature_1pm = (d1.x * d2.y - d1.y * d2.x) / (speed2 * speed2.sqrt());
-        let z = quintic(
+        let z = basis.value(
             [a.z_m, a.grade * h, dgrade(self, i) * h * h],
             [b.z_m, b.grade * h, dgrade(self, i + 1) * h * h],
-            t,
         );
-        let grade = lerp(a.grade, b.grade, t);
-        let superelevation = lerp(a.superelevation, b.superelevation, t);
         RoadPoint {
             s_m: s_m.clamp(0.0, self.length_m()),
-            position: Point3::new(p.x, p.y, z.0),
-            heading_rad,
+            position: Point3::new(plan.position.x, plan.position.y, z),
+            heading_rad: plan.heading_rad,
+            curvature_1pm: plan.curvature_1pm,
+            grade: lerp(a.grade, b.grade, t),
+            superelevation: lerp(a.superelevation, b.superelevation, t),
+        }
+    }
+
+    /// Ground-plane position, heading and curvature at a station (clamped like [`Self::eval`]);
+    /// the same curve as `eval`, at about half the cost.
+    pub fn eval_plan(&self, s_m: f64) -> PlanPoint {
+        let (i, t) = self.locate(s_m);
+        self.plan_at(i, &HermiteBasis::at(t))
+    }
+
+    /// Plane position on segment `i` with its derivatives with respect to s. The Hermite runs
+    /// on coordinates relative to node `a`, so the derivatives (heading, curvature) do not
+    /// lose digits to the road's distance from the world origin.
+    fn plan_at(&self, i: usize, basis: &HermiteBasis) -> PlanPoint {
+        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        let h = self.ds_m;
+        let ends = |n: &Node, (c, s): (f64, f64), x: f64, y: f64| {
+            let k = n.curvature_1pm;
+            ([x, c * h, -k * s * h * h], [y, s * h, k * c * h * h])
+        };
+        let (ax, ay) = ends(a, self.node_dirs[i], 0.0, 0.0);
+        let (bx, by) = ends(b, self.node_dirs[i + 1], b.x_m - a.x_m, b.y_m - a.y_m);
+        let (x, dx, ddx) = basis.all(ax, bx);
+        let (y, dy, ddy) = basis.all(ay, by);
+        let d1 = Vector2::new(dx / h, dy / h);
+        let speed2 = d1.norm_squared();
+        let curvature_1pm = (dx * ddy - dy * ddx) / (h * h * h * speed2 * speed2.sqrt());
+        PlanPoint {
+            position: Point2::new(a.x_m + x, a.y_m + y),
+            heading_rad: blend_heading(a.heading_rad, b.heading_rad, d1),
             curvature_1pm,
-            grade,
-            superelevation,
         }
     }
 
@@ -271,7 +336,7 @@ impl Centreline {
         let s_hi = self.nodes[(best + 1).min(hi)].s_m;
         let mut s = self.nodes[best].s_m;
         for _ in 0..8 {
-            let rp = self.eval(s);
+            let rp = self.eval_plan(s);
             let t = rp.tangent();
             let d = Vector2::new(p.x - rp.position.x, p.y - rp.position.y);
             // f(s) = t·d; f'(s) ≈ −1 + κ·(n·d)
@@ -286,10 +351,10 @@ impl Centreline {
                 break;
             }
         }
-        let rp = self.eval(s);
+        let rp = self.eval_plan(s);
         let d = Vector2::new(p.x - rp.position.x, p.y - rp.position.y);
         Projection {
-            s_m: rp.s_m,
+            s_m: s.clamp(0.0, self.length_m()),
             lateral_m: rp.left_normal().dot(&d),
             heading_error_rad: wrap_angle(rp.heading_rad - heading_rad),
         }
@@ -315,57 +380,68 @@ fn blend_heading(ha: f64, hb: f64, d1: Vector2<f64>) -> f64 {
     reference + wrap_angle(raw - reference)
 }
 
-/// Quintic Hermite on [0,1] with end values, scaled first and second derivatives
-/// (`[f, h·f', h²·f'']`). Returns (value, d/dt, d²/dt²).
-fn quintic(a: [f64; 3], b: [f64; 3], t: f64) -> (f64, f64, f64) {
-    let (t2, t3) = (t * t, t * t * t);
-    let (t4, t5) = (t3 * t, t3 * t2);
-    let h = [
-        1.0 - 10.0 * t3 + 15.0 * t4 - 6.0 * t5,
-        t - 6.0 * t3 + 8.0 * t4 - 3.0 * t5,
-        0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5,
-        0.5 * t3 - t4 + 0.5 * t5,
-        -4.0 * t3 + 7.0 * t4 - 3.0 * t5,
-        10.0 * t3 - 15.0 * t4 + 6.0 * t5,
-    ];
-    let dh = [
-        -30.0 * t2 + 60.0 * t3 - 30.0 * t4,
-        1.0 - 18.0 * t2 + 32.0 * t3 - 15.0 * t4,
-        t - 4.5 * t2 + 6.0 * t3 - 2.5 * t4,
-        1.5 * t2 - 4.0 * t3 + 2.5 * t4,
-        -12.0 * t2 + 28.0 * t3 - 15.0 * t4,
-        30.0 * t2 - 60.0 * t3 + 30.0 * t4,
-    ];
-    let ddh = [
-        -60.0 * t + 180.0 * t2 - 120.0 * t3,
-        -36.0 * t + 96.0 * t2 - 60.0 * t3,
-        1.0 - 9.0 * t + 18.0 * t2 - 10.0 * t3,
-        3.0 * t - 12.0 * t2 + 10.0 * t3,
-        -24.0 * t + 84.0 * t2 - 60.0 * t3,
-        60.0 * t - 180.0 * t2 + 120.0 * t3,
-    ];
-    let c = [a[0], a[1], a[2], b[2], b[1], b[0]];
-    let dot = |w: &[f64; 6]| w.iter().zip(c.iter()).map(|(w, c)| w * c).sum::<f64>();
-    (dot(&h), dot(&dh), dot(&ddh))
+/// Quintic Hermite basis on [0,1] at one t, with its first and second derivatives: computed once
+/// per evaluation and shared by x, y and z.
+struct HermiteBasis {
+    h: [f64; 6],
+    dh: [f64; 6],
+    ddh: [f64; 6],
 }
 
-/// Plane position on a segment with its derivatives with respect to s. The Hermite runs
-/// on coordinates relative to node `a`, so the derivatives (heading, curvature) do not
-/// lose digits to the road's distance from the world origin.
-fn quintic_xy(a: &Node, b: &Node, h: f64, t: f64) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
-    let ends = |n: &Node, x: f64, y: f64| {
-        let (s, c) = n.heading_rad.sin_cos();
-        let k = n.curvature_1pm;
-        ([x, c * h, -k * s * h * h], [y, s * h, k * c * h * h])
-    };
-    let ((ax, ay), (bx, by)) = (ends(a, 0.0, 0.0), ends(b, b.x_m - a.x_m, b.y_m - a.y_m));
-    let x = quintic(ax, bx, t);
-    let y = quintic(ay, by, t);
-    (
-        Vector2::new(a.x_m + x.0, a.y_m + y.0),
-        Vector2::new(x.1 / h, y.1 / h),
-        Vector2::new(x.2 / (h * h), y.2 / (h * h)),
-    )
+impl HermiteBasis {
+    fn at(t: f64) -> Self {
+        let (t2, t3) = (t * t, t * t * t);
+        let (t4, t5) = (t3 * t, t3 * t2);
+        Self {
+            h: [
+                1.0 - 10.0 * t3 + 15.0 * t4 - 6.0 * t5,
+                t - 6.0 * t3 + 8.0 * t4 - 3.0 * t5,
+                0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5,
+                0.5 * t3 - t4 + 0.5 * t5,
+                -4.0 * t3 + 7.0 * t4 - 3.0 * t5,
+                10.0 * t3 - 15.0 * t4 + 6.0 * t5,
+            ],
+            dh: [
+                -30.0 * t2 + 60.0 * t3 - 30.0 * t4,
+                1.0 - 18.0 * t2 + 32.0 * t3 - 15.0 * t4,
+                t - 4.5 * t2 + 6.0 * t3 - 2.5 * t4,
+                1.5 * t2 - 4.0 * t3 + 2.5 * t4,
+                -12.0 * t2 + 28.0 * t3 - 15.0 * t4,
+                30.0 * t2 - 60.0 * t3 + 30.0 * t4,
+            ],
+            ddh: [
+                -60.0 * t + 180.0 * t2 - 120.0 * t3,
+                -36.0 * t + 96.0 * t2 - 60.0 * t3,
+                1.0 - 9.0 * t + 18.0 * t2 - 10.0 * t3,
+                3.0 * t - 12.0 * t2 + 10.0 * t3,
+                -24.0 * t + 84.0 * t2 - 60.0 * t3,
+                60.0 * t - 180.0 * t2 + 120.0 * t3,
+            ],
+        }
+    }
+
+    /// Coefficients in basis order from end data `[f, h·f', h²·f'']` at t = 0 and t = 1.
+    fn coefficients(a: [f64; 3], b: [f64; 3]) -> [f64; 6] {
+        [a[0], a[1], a[2], b[2], b[1], b[0]]
+    }
+
+    fn dot(w: &[f64; 6], c: &[f64; 6]) -> f64 {
+        w.iter().zip(c.iter()).map(|(w, c)| w * c).sum::<f64>()
+    }
+
+    fn value(&self, a: [f64; 3], b: [f64; 3]) -> f64 {
+        Self::dot(&self.h, &Self::coefficients(a, b))
+    }
+
+    /// (value, d/dt, d²/dt²).
+    fn all(&self, a: [f64; 3], b: [f64; 3]) -> (f64, f64, f64) {
+        let c = Self::coefficients(a, b);
+        (
+            Self::dot(&self.h, &c),
+            Self::dot(&self.dh, &c),
+            Self::dot(&self.ddh, &c),
+        )
+    }
 }
 
 #[cfg(test)]

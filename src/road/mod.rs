@@ -9,7 +9,7 @@ pub mod lane_change;
 pub mod mesh;
 mod param;
 
-pub use centreline::{Centreline, Node, Projection, RoadPoint, wrap_angle};
+pub use centreline::{Centreline, Node, PlanPoint, Projection, RoadPoint, wrap_angle};
 pub use param::{Element, Geometry, Placement, RoadDescription};
 
 use std::path::{Path, PathBuf};
@@ -154,6 +154,11 @@ impl Road {
 
     pub fn eval(&self, s_m: f64) -> RoadPoint {
         self.centreline.eval(s_m)
+    }
+
+    /// Ground-plane geometry only: the controller's cheap evaluation.
+    pub fn eval_plan(&self, s_m: f64) -> PlanPoint {
+        self.centreline.eval_plan(s_m)
     }
 
     /// Project a world point; with `s_prev_m` the search is windowed (±`window_m`) around the
