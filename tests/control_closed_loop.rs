@@ -206,3 +206,23 @@ fn internals_describe_the_step() {
     // At 1 m offset every candidate fails the tangential check: flagged, not silent.
     assert!(log[0].internals.no_survivor && !log[0].internals.rejected.is_empty());
 }
+
+#[test]
+fn preview_time_floor_lifts_the_lookahead_above_the_class_range_and_still_settles() {
+    let cfg = ClothoidConfig {
+        min_lookahead_time_s: 1.0,
+        ..ClothoidConfig::default()
+    };
+    let log = offset_start(&ControllerConfig::Clothoid(cfg), 12.0, 0.0);
+    // 25 m/s × 1 s = 25 m, above the straight class's 13 m (speed dips slightly are not modelled:
+    // the kinematic plant holds its speed).
+    for s in &log[1..] {
+        let l = s.internals.lookahead_m.unwrap_or(0.0);
+        assert!(l >= 25.0 - 1e-6, "lookahead {l} m at t = {} s", s.time_s);
+    }
+    let (settle, overshoot) = settle_and_overshoot(&log, 0.02);
+    assert!(
+        settle <= 8.0 && overshoot <= 0.2,
+        "settle {settle} s, overshoot {overshoot} m"
+    );
+}

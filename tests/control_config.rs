@@ -95,3 +95,9 @@ fn lut_map_without_a_lut_is_an_error() {
     let e = err(r#"{"type": "clothoid", "curvature_map": {"type": "lut"}}"#);
     assert!(e.contains("curvature_map") && e.contains("no LUT"), "{e}");
 }
+
+#[test]
+fn negative_preview_time_floor_names_the_field() {
+    let e = err(r#"{"type": "clothoid", "min_lookahead_time_s": -0.5}"#);
+    assert!(e.contains("min_lookahead_time_s"), "{e}");
+}

@@ -204,6 +204,13 @@ pub struct ClothoidConfig {
     /// on the rapier plant at 89 km/h: 0.01 s oscillates and rolls over within 40 s on I-5;
     /// 0.1 s holds I-5 (0.029 m RMS) but not Cabbage Hill; 0.2 s holds both (0.03–0.05 m RMS).
     pub preview_s: f64,
+    /// Floor on the lookahead as a preview time, L ≥ v·T [ENG]; 0 s (off) keeps the published
+    /// distance ranges alone. The loop's time scale is L/v, and it must stay well above the
+    /// steering actuator's delay and lag (0.15 s). Measured on the rapier semitrailer, FHWA lane
+    /// change at 80 km/h, steer axle: the published 6–13 m (0.3–0.6 s) and floors up to 0.7 s
+    /// leave the lane; 0.8 s holds (SA RMS 0.26 m), 1.0 s holds every tracking point 0–3.5 m
+    /// (SA 0.23 m) and is what `benches/suites/paper.json` uses there.
+    pub min_lookahead_time_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
     pub tangential_check: TangentialCheckConfig,
@@ -224,6 +231,7 @@ impl Default for ClothoidConfig {
             curvature_map: CurvatureMapConfig::Kinematic,
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
+            min_lookahead_time_s: 0.0,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
             tangential_check: TangentialCheckConfig::default(),
@@ -253,6 +261,7 @@ impl ClothoidConfig {
 
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("preview_s", self.preview_s)?;
+        non_negative("min_lookahead_time_s", self.min_lookahead_time_s)?;
         let fb = &self.fallback_lookahead;
         positive("fallback_lookahead.min_m", fb.min_m)?;
         if !(fb.max_m.is_finite() && fb.max_m >= fb.min_m) {
@@ -401,8 +410,15 @@ impl ClothoidController {
         })
     }
 
-    /// Lookahead L_d and the range candidates are clipped to (§4–5, or §3.4 without classes).
+    /// Lookahead L_d and the range candidates are clipped to (§4–5, or §3.4 without classes),
+    /// raised to the preview-time floor.
     fn lookahead(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
+        let (l_d, (lo, hi)) = self.lookahead_in_range(obs, s_c, cte_m);
+        let floor = self.cfg.min_lookahead_time_s * obs.speed_mps.abs();
+        (l_d.max(floor), (lo.max(floor), hi.max(floor)))
+    }
+
+    fn lookahead_in_range(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
         let v = obs.speed_mps;
         if !self.cfg.classification.enabled {
             let fb = &self.cfg.fallback_lookahead;
