@@ -142,6 +142,12 @@ pub struct Plant {
     cfg: PlantConfig,
     world: PhysicsWorld,
     tractor: RigidBodyHandle,
+    /// Where the tractor body's origin sits in the vehicle frame (steer-axle centre at ground,
+    /// x forward): at its centre of mass. Rapier 0.36 integrates a multibody *root* about its
+    /// body origin while its dynamics take the root velocity as the CoM velocity, so a root whose
+    /// CoM is off its origin moves inconsistently (measured: every point velocity off by
+    /// ω × (origin − CoM), 0.13 m/s at 20° steer); with the origin at the CoM both agree.
+    tractor_com_local: Vector,
     plate: Option<RigidBodyHandle>,
     trailer: Option<RigidBodyHandle>,
     wheels: Vec<Wheel>,
@@ -219,10 +225,10 @@ impl Plant {
         let ti = &t.inertia_kgm2;
         let tractor = world.bodies.insert(
             RigidBodyBuilder::dynamic()
-                .pose(world_pose(Vector::ZERO))
+                .pose(world_pose(body_com))
                 .can_sleep(false)
                 .additional_mass_properties(MassProperties::new(
-                    body_com,
+                    Vector::ZERO,
                     body_kg,
                     Vector::new(ti.xx - plate_i, ti.yy - plate_i, ti.zz - plate_i),
                 )),
@@ -234,7 +240,7 @@ impl Plant {
             "steer",
             Unit::Tractor,
             &t.steer_axle,
-            0.0,
+            -body_com,
             loads.steer_n,
             true,
             false,
@@ -244,7 +250,7 @@ impl Plant {
             "drive",
             Unit::Tractor,
             &t.drive_axle,
-            -t.wheelbase_m,
+            Vector::new(-t.wheelbase_m, 0.0, 0.0) - body_com,
             loads.drive_n,
             false,
             true,
@@ -276,7 +282,7 @@ impl Plant {
                     )),
             );
             let pitch = RevoluteJointBuilder::new(Vector::Y)
-                .local_anchor1(kingpin_local)
+                .local_anchor1(kingpin_local - body_com)
                 .local_anchor2(Vector::ZERO)
                 .limits([-fw.pitch_limit_rad, fw.pitch_limit_rad])
                 .contacts_enabled(false);
@@ -298,7 +304,7 @@ impl Plant {
                 "trailer",
                 Unit::Trailer,
                 &tr.axle,
-                -tr.axle_x_m,
+                Vector::new(-tr.axle_x_m, 0.0, 0.0),
                 trailer_load_n,
                 false,
                 false,
@@ -338,6 +344,7 @@ impl Plant {
             cfg: cfg.clone(),
             world,
             tractor,
+            tractor_com_local: body_com,
             plate,
             trailer,
             wheels,
@@ -611,9 +618,15 @@ impl Plant {
 
     fn forward_speed_mps(&self) -> f64 {
         let rb = &self.world.bodies[self.tractor];
-        let pose = rb.position();
+        let pose = self.tractor_pose();
         rb.velocity_at_point(pose.translation)
             .dot(pose.rotation * Vector::X)
+    }
+
+    /// World pose of the tractor's vehicle frame (steer-axle centre at ground level).
+    fn tractor_pose(&self) -> Pose {
+        *self.world.bodies[self.tractor].position()
+            * Pose::from_translation(-self.tractor_com_local)
     }
 
     fn update_lat_accel(&mut self, dt: f64) {
@@ -722,9 +735,14 @@ impl Plant {
         Ok(())
     }
 
+    /// State of a body at the origin of its frame (the vehicle frame for the tractor).
     fn body_state(&self, h: RigidBodyHandle) -> BodyState {
         let rb = &self.world.bodies[h];
-        let p = rb.position();
+        let p = &if h == self.tractor {
+            self.tractor_pose()
+        } else {
+            *rb.position()
+        };
         let q = p.rotation;
         BodyState {
             position: Point3::from(to_na(p.translation)),
@@ -775,14 +793,15 @@ impl Plant {
     }
 }
 
-/// Append the two wheel positions of one axle at body x `x_m`, sharing `axle_load_n` statically.
+/// Append the two wheel positions of one axle centred at `centre` (body frame, ground level),
+/// sharing `axle_load_n` statically.
 #[allow(clippy::too_many_arguments)]
 fn add_axle(
     wheels: &mut Vec<Wheel>,
     name: &str,
     unit: Unit,
     a: &AxleParams,
-    x_m: f64,
+    centre: Vector,
     axle_load_n: f64,
     steered: bool,
     driven: bool,
@@ -802,7 +821,7 @@ fn add_axle(
         wheels.push(Wheel {
             name: format!("{name}_{label}"),
             unit,
-            hard_point: Vector::new(x_m, side * 0.5 * a.track_m, static_length_m),
+            hard_point: centre + Vector::new(0.0, side * 0.5 * a.track_m, static_length_m),
             static_length_m,
             steered,
             driven,
