@@ -6,22 +6,12 @@
 
 mod common;
 
-use nalgebra::{Point3, Vector3};
-use truckbench::vehicle::validate::plane_ground;
-use truckbench::vehicle::{BodyState, Plant, PlantConfig, StartPose};
+use nalgebra::Point3;
+use truckbench::vehicle::{BodyState, VehicleState};
 
 #[test]
 fn point_velocities_match_the_motion_of_the_points_on_a_tight_circle() {
-    let p = common::combination();
-    let start = StartPose {
-        x_m: 0.0,
-        y_m: 0.0,
-        z_m: 0.0,
-        yaw_rad: 0.0,
-        speed_mps: 2.78,
-    };
-    let ground = plane_ground(500.0, 0.0, Vector3::zeros()).unwrap();
-    let mut plant = Plant::new(&p, ground, start, &PlantConfig::default()).unwrap();
+    let mut plant = common::combination_on_plane(2.78);
     plant.set_steer_command(20f64.to_radians());
     plant.set_longitudinal(1500.0, 0.0);
     for _ in 0..20_000 {
@@ -36,7 +26,7 @@ fn point_velocities_match_the_motion_of_the_points_on_a_tight_circle() {
         "not turning: {}",
         a.yaw_rate_radps
     );
-    type Pick = fn(&truckbench::vehicle::VehicleState) -> (Point3<f64>, BodyState);
+    type Pick = fn(&VehicleState) -> (Point3<f64>, BodyState);
     let points: [(&str, Pick); 4] = [
         ("steer axle", |s| (s.steer_axle, s.tractor)),
         ("drive axle", |s| (s.drive_axle, s.tractor)),

@@ -51,21 +51,7 @@ fn state_places_axles_hitch_and_trailer_points_from_the_geometry() {
 
 #[test]
 fn left_turn_gives_positive_yaw_rate_articulation_and_lateral_acceleration() {
-    let p = common::combination();
-    let start = StartPose {
-        x_m: 0.0,
-        y_m: 0.0,
-        z_m: 0.0,
-        yaw_rad: 0.0,
-        speed_mps: 15.0,
-    };
-    let mut plant = Plant::new(
-        &p,
-        plane_ground(500.0, 0.0, Vector3::zeros()).unwrap(),
-        start,
-        &PlantConfig::default(),
-    )
-    .unwrap();
+    let mut plant = common::combination_on_plane(15.0);
     plant.set_steer_command(0.05);
     plant.set_longitudinal(2500.0, 0.0);
     for _ in 0..8000 {

@@ -204,14 +204,7 @@ fn run(
     let ground = RoadMesh::flat_pad(reach_m + trailer_m + 50.0)
         .and_then(|m| m.colliders())
         .map_err(|e| RunError::Other(e.into()))?;
-    let start = StartPose {
-        x_m: 0.0,
-        y_m: 0.0,
-        z_m: 0.0,
-        yaw_rad: 0.0,
-        speed_mps,
-    };
-    let mut plant = Plant::new(params, ground, start, plant_cfg)?;
+    let mut plant = Plant::new(params, ground, StartPose::at_origin(speed_mps), plant_cfg)?;
     let mut speed = SpeedController::new(
         SpeedControlConfig::default(),
         LongitudinalParams::for_vehicle(params),

@@ -81,6 +81,19 @@ pub struct StartPose {
     pub speed_mps: f64,
 }
 
+impl StartPose {
+    /// At the world origin heading east (+x): the flat-pad manoeuvres.
+    pub fn at_origin(speed_mps: f64) -> Self {
+        Self {
+            x_m: 0.0,
+            y_m: 0.0,
+            z_m: 0.0,
+            yaw_rad: 0.0,
+            speed_mps,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Unit {
     Tractor,

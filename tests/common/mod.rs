@@ -26,3 +26,13 @@ pub fn assert_pass(checks: &[Check]) {
         assert!(c.pass, "{c:?}");
     }
 }
+
+/// The tractor-semitrailer on a flat 500 m plane, heading east from the origin at `speed_mps`.
+pub fn combination_on_plane(speed_mps: f64) -> truckbench::vehicle::Plant {
+    use truckbench::vehicle::{Plant, PlantConfig, StartPose};
+    let start = StartPose::at_origin(speed_mps);
+    let ground =
+        truckbench::vehicle::validate::plane_ground(500.0, 0.0, nalgebra::Vector3::zeros())
+            .unwrap();
+    Plant::new(&combination(), ground, start, &PlantConfig::default()).unwrap()
+}
