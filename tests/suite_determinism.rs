@@ -1,0 +1,92 @@
+//! `results.json` is deterministic: the same suite run twice, and with `--jobs 1` vs `--jobs 2`,
+//! gives byte-identical files once the `timing` section is removed (issue #6 acceptance).
+
+mod suite_common;
+
+use std::path::Path;
+
+use serde_json::Value;
+use suite_common::{fresh_dir, read_results, run_suite, suite_file};
+
+/// The raw text of results.json before its `timing` key, and the parsed file without `timing`.
+fn without_timing(dir: &Path) -> (String, Value) {
+    let path = dir.join("results.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // `timing` is the last field of the pretty-printed file, so everything before it is the
+    // deterministic part, byte for byte.
+    let key = "\n  \"timing\": {";
+    assert_eq!(
+        text.matches(key).count(),
+        1,
+        "{}: expected one top-level timing section",
+        path.display()
+    );
+    let head = text[..text.find(key).unwrap()].to_string();
+    let mut parsed = read_results(dir);
+    let timing = parsed
+        .as_object_mut()
+        .unwrap()
+        .remove("timing")
+        .expect("results.json has a timing section");
+    assert!(timing["total_wall_s"].as_f64().unwrap() > 0.0);
+    (head, parsed)
+}
+
+#[test]
+fn results_are_byte_identical_across_jobs_and_repeats_apart_from_timing() {
+    let suite = suite_file("suite_tiny.json");
+    let root = fresh_dir("determinism");
+    let dirs: Vec<_> = [("jobs1", 1), ("jobs2", 2), ("jobs1_again", 1)]
+        .iter()
+        .map(|&(name, jobs)| {
+            let dir = root.join(name);
+            let out = run_suite(&suite, &dir, jobs);
+            // One scenario of the tiny suite fails by design, so the exit code is 2.
+            assert_eq!(out.status.code(), Some(2), "{name}");
+            (dir, jobs)
+        })
+        .collect();
+
+    let (ref_head, ref_value) = without_timing(&dirs[0].0);
+    // The comparison sees real content: four runs, sorted by name, with metrics.
+    let runs = ref_value["runs"].as_array().unwrap();
+    let names: Vec<&str> = runs.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "circle_r100_B",
+            "circle_r25_too_fast_A",
+            "i84_slice_B",
+            "straight_offset_A"
+        ]
+    );
+    for r in runs {
+        assert!(
+            suite_common::steer_axle_rms_m(r).is_some_and(f64::is_finite),
+            "{}: no steer-axle RMS",
+            r["name"]
+        );
+    }
+    let ref_report = std::fs::read(dirs[0].0.join("report.md")).unwrap();
+    for (dir, jobs) in &dirs[1..] {
+        let (head, value) = without_timing(dir);
+        assert!(
+            head == ref_head,
+            "{}: results.json outside timing differs from {} (first differing line: {:?})",
+            dir.display(),
+            dirs[0].0.display(),
+            head.lines().zip(ref_head.lines()).find(|(a, b)| a != b)
+        );
+        assert_eq!(value, ref_value, "{}", dir.display());
+        // report.md is built from the deterministic part alone.
+        assert!(
+            std::fs::read(dir.join("report.md")).unwrap() == ref_report,
+            "{}: report.md differs",
+            dir.display()
+        );
+        // …while the timing section does record how the run was made.
+        let timing = &read_results(dir)["timing"];
+        assert_eq!(timing["jobs"].as_u64(), Some(*jobs as u64));
+        assert_eq!(timing["runs"].as_object().unwrap().len(), 4);
+    }
+}
