@@ -163,11 +163,10 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
 /// The line every plot and table built from a road must carry.
 pub fn footer_for(prep: &Prepared) -> String {
     let p = &prep.road.provenance;
-    match (&p.attribution, p.synthetic) {
-        (Some(a), _) => a.clone(),
-        (None, true) => format!("{}: synthetic stand-in, not survey data", prep.road.name),
-        (None, false) => String::new(),
-    }
+    report::figures::provenance_line(
+        p.attribution.as_deref(),
+        p.synthetic.then_some(prep.road.name.as_str()),
+    )
 }
 
 /// Run (a shard of) a suite. Every scenario is prepared first, so a bad file fails before any
@@ -209,6 +208,7 @@ pub fn run_suite(
         shard: opts.shard.map(|s| format!("{}/{}", s.index, s.count)),
         report: suite.report.clone(),
         runs: Vec::new(),
+        not_finished: Vec::new(),
         timing: TimingSection {
             machine: machine(),
             jobs: opts.jobs,
@@ -306,14 +306,18 @@ pub fn run_suite(
     });
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
     results.timing.total_wall_s = wall.elapsed().as_secs_f64();
+    let mut not_finished: Vec<String> = prepared
+        .iter()
+        .map(|p| p.scenario.name.clone())
+        .filter(|n| results.runs.iter().all(|r| &r.name != n))
+        .collect();
+    not_finished.sort();
+    results.not_finished = not_finished;
     results.write(&out_dir)?;
-    report::write_report(&results, &out_dir)?;
-    if let Some(e) = errors
-        .into_inner()
-        .unwrap_or_else(|p| p.into_inner())
-        .into_iter()
-        .next()
-    {
+    let figure_errors = report::write_report(&results, &out_dir)?;
+    let mut errors = errors.into_inner().unwrap_or_else(|p| p.into_inner());
+    errors.extend(figure_errors.into_iter().map(RunnerError::from));
+    if let Some(e) = errors.into_iter().next() {
         return Err(e);
     }
     Ok(SuiteOutcome {
@@ -402,7 +406,9 @@ pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, Runn
         source: e,
     })?;
     merged.write(out_dir)?;
-    report::write_report(&merged, out_dir)?;
+    if let Some(e) = report::write_report(&merged, out_dir)?.into_iter().next() {
+        return Err(e.into());
+    }
     Ok(merged)
 }
 

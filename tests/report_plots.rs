@@ -324,3 +324,241 @@ fn unwritable_paths_give_errors_naming_the_path() {
         "{err}"
     );
 }
+
+// ---- Suite figures: drawn from results.json at the end of a suite (and of a merge). ----
+
+mod suite_figures {
+    use std::path::Path;
+
+    use serde_json::{Value, json};
+    use truckbench::report::figures::provenance_footer;
+    use truckbench::report::results::{RunResult, SCHEMA_VERSION, Status, SuiteResults};
+    use truckbench::sim::ReportSpec;
+
+    use super::{ODBL, Png, assert_plot, out_dir};
+
+    fn cte(rms: f64) -> Value {
+        json!({ "rms": rms, "max_abs": 3.0 * rms, "p95_abs": 2.0 * rms })
+    }
+
+    fn run(name: &str, road: &str, veh: &str, tags: &[&str], tp_m: f64, rms: f64) -> RunResult {
+        let i84 = road.starts_with("i84");
+        let synthetic = road.starts_with("i5");
+        RunResult {
+            name: name.into(),
+            road: road.into(),
+            road_label: if synthetic {
+                format!("{road} (synthetic)")
+            } else {
+                road.into()
+            },
+            vehicle: format!("vehicles/{veh}.json"),
+            vehicle_code: veh.into(),
+            controller: "clothoid".into(),
+            tracking_point: json!({ "type": "centreline", "behind_steer_axle_m": tp_m }),
+            tags: tags.iter().map(|t| t.to_string()).collect(),
+            config_hash: "000000000000".into(),
+            config: Value::Null,
+            attribution: i84.then(|| super::ODBL.to_string()),
+            status: Status::Passed,
+            failures: Vec::new(),
+            metrics: Some(json!({ "cte_m": {
+                "steer_axle": cte(rms),
+                "drive_axle": cte(1.4 * rms),
+                "trailer_axle": cte(5.0 * rms),
+                "tracking_point": cte(rms * (1.0 + tp_m)),
+            }})),
+            events: json!([]),
+        }
+    }
+
+    fn failed(mut r: RunResult) -> RunResult {
+        r.status = Status::Failed;
+        r.failures = vec!["t = 3.00 s, s = 60.0 m: steer_axle left its lane (CTE +1.90 m)".into()];
+        r
+    }
+
+    /// A paper-like suite: I-84 and I-5 paper runs, a figure-eight study (passed) and a lane
+    /// change study (all failed), and three controllers on I-84, one of them failed.
+    fn suite() -> SuiteResults {
+        let mut runs = vec![
+            run("i84_B", "i84_cabbage_hill_wb", "B", &["paper"], 0.0, 0.04),
+            run("i84_A", "i84_cabbage_hill_wb", "A", &["paper"], 0.0, 0.05),
+            run("i5_B", "i5_shasta_lake", "B", &["paper"], 0.0, 0.03),
+        ];
+        for k in 0..8 {
+            let tp = 0.5 * k as f64;
+            let tags = ["tracking_point_study"];
+            runs.push(run(
+                &format!("f8_{tp}"),
+                "figure_eight",
+                "B",
+                &tags,
+                tp,
+                0.02,
+            ));
+            runs.push(failed(run(
+                &format!("dlc_{tp}"),
+                "fhwa_lane_change",
+                "B",
+                &tags,
+                tp,
+                3.5,
+            )));
+        }
+        for (c, rms) in [
+            ("clothoid", 0.04),
+            ("pure pursuit", 0.09),
+            ("Stanley", 0.07),
+        ] {
+            let mut r = run(
+                &format!("ctl_{c}"),
+                "i84_cabbage_hill_wb",
+                "B",
+                &["controllers"],
+                0.0,
+                rms,
+            );
+            r.controller = c.into();
+            runs.push(if c == "Stanley" { failed(r) } else { r });
+        }
+        runs.sort_by(|a, b| a.name.cmp(&b.name));
+        SuiteResults {
+            schema_version: SCHEMA_VERSION,
+            suite: "figures".into(),
+            description: String::new(),
+            truckbench_version: "test".into(),
+            git_revision: "test".into(),
+            physics_dt_s: 0.001,
+            shard: None,
+            report: ReportSpec {
+                published_comparison: true,
+                tracking_point_study: true,
+                controller_comparison: true,
+                run_plots: false,
+            },
+            runs,
+            not_finished: Vec::new(),
+            timing: Default::default(),
+        }
+    }
+
+    /// The footer strip: its full-width rule (RGB 200,200,200) in the bottom 80 rows, and text
+    /// in the bottom 22.
+    fn has_footer(png: &Png) -> bool {
+        let row = 3 * png.width as usize;
+        let rule = (png.height - 80..png.height).any(|y| {
+            png.rgb[y as usize * row..(y as usize + 1) * row]
+                .chunks(3)
+                .filter(|p| p == &[200, 200, 200])
+                .count()
+                > 1200
+        });
+        rule && png.dark_pixels_in_rows(png.height - 22, png.height) > 300
+    }
+
+    fn check_figures(dir: &Path) {
+        let plots = dir.join("plots");
+        let published = assert_plot(&plots.join("published_vs_simulated.png"), 1400, 900);
+        let controllers = assert_plot(&plots.join("controller_comparison.png"), 1400, 900);
+        let study = assert_plot(&plots.join("tracking_point_study.png"), 1400, 900);
+        // Built from I-84 runs: the attribution is printed in the footer strip (which lines,
+        // provenance_footer_names_odbl_and_synthetic_roads_once checks). The study shows the
+        // figure-eight only (the failed lane-change runs are left out): no footer needed.
+        assert!(has_footer(&published) && has_footer(&controllers));
+        assert!(!has_footer(&study));
+
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        for png in [
+            "plots/published_vs_simulated.png",
+            "plots/controller_comparison.png",
+            "plots/tracking_point_study.png",
+        ] {
+            assert!(
+                md.contains(&format!("]({png})")),
+                "report.md does not link {png}"
+            );
+        }
+    }
+
+    #[test]
+    fn suite_figures_are_written_linked_and_attributed() {
+        let res = suite();
+        let dir = out_dir("suite_figures");
+        res.write(&dir).unwrap();
+        let errors = truckbench::report::write_report(&res, &dir).unwrap();
+        assert!(errors.is_empty(), "{errors:?}");
+        check_figures(&dir);
+    }
+
+    #[test]
+    fn merging_shards_draws_the_figures_of_the_whole_suite() {
+        let res = suite();
+        let root = out_dir("merge_figures");
+        let mut shards = Vec::new();
+        for i in 0..2 {
+            let mut part = res.clone();
+            part.runs = res.runs.iter().skip(i).step_by(2).cloned().collect();
+            part.shard = Some(format!("{i}/2"));
+            let d = root.join(format!("shard{i}"));
+            std::fs::create_dir_all(&d).unwrap();
+            part.write(&d).unwrap();
+            shards.push(d);
+        }
+        let merged = truckbench::runner::merge_dirs(&shards, &root.join("merged")).unwrap();
+        assert_eq!(merged.runs.len(), res.runs.len());
+        check_figures(&root.join("merged"));
+    }
+
+    #[test]
+    fn a_figure_with_nothing_passed_is_skipped_and_said_so() {
+        let mut res = suite();
+        res.runs.retain(|r| !r.name.starts_with("f8_"));
+        let dir = out_dir("suite_figures_skipped");
+        let errors = truckbench::report::write_report(&res, &dir).unwrap();
+        assert!(errors.is_empty(), "{errors:?}");
+        assert!(!dir.join("plots/tracking_point_study.png").exists());
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(
+            md.contains("Figure not drawn: no passed tracking-point-study run"),
+            "{md}"
+        );
+        // Figures the suite does not ask for are not drawn at all.
+        res.report.controller_comparison = false;
+        let dir = out_dir("suite_figures_not_asked");
+        truckbench::report::write_report(&res, &dir).unwrap();
+        assert!(!dir.join("plots/controller_comparison.png").exists());
+        assert!(dir.join("plots/published_vs_simulated.png").exists());
+    }
+
+    #[test]
+    fn provenance_footer_names_odbl_and_synthetic_roads_once() {
+        let res = suite();
+        let footer = provenance_footer(&res.runs);
+        assert_eq!(footer.matches(ODBL).count(), 1, "{footer}");
+        assert!(
+            footer.contains("i5_shasta_lake: synthetic stand-in, not survey data"),
+            "{footer}"
+        );
+        let f8: Vec<&RunResult> = res
+            .runs
+            .iter()
+            .filter(|r| r.road == "figure_eight")
+            .collect();
+        assert_eq!(provenance_footer(f8), "");
+    }
+
+    #[test]
+    fn an_unwritable_plots_directory_costs_the_figures_not_the_report() {
+        let res = suite();
+        let dir = out_dir("suite_figures_unwritable");
+        // A regular file where the plots directory should be.
+        std::fs::write(dir.join("plots"), b"x").unwrap();
+        let errors = truckbench::report::write_report(&res, &dir).unwrap();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(errors[0].to_string().contains("plots"), "{}", errors[0]);
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        assert!(md.contains("## Published vs simulated"));
+        assert!(md.contains("Figure could not be written"), "{md}");
+    }
+}

@@ -41,8 +41,10 @@ fn failing_scenario_is_reported_with_its_event_and_the_others_complete() {
         let rms = steer_axle_rms_m(r).unwrap();
         assert!(rms.is_finite() && rms < 0.3, "{name}: RMS {rms}");
     }
+    assert_eq!(res["not_finished"], serde_json::json!([]));
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("## Failed scenarios"), "{report}");
+    assert!(!report.contains("Incomplete"), "{report}");
     assert!(
         report.contains("**circle_r25_too_fast_A**") && report.contains("left its lane"),
         "{report}"
@@ -111,7 +113,15 @@ fn interrupt_keeps_finished_scenarios_and_writes_the_report() {
         run(&res, "b_long").is_none() && run(&res, "c_after").is_none(),
         "unfinished scenarios must not be reported as results"
     );
+    // …and are listed as not finished, in results.json and at the top of report.md.
+    assert_eq!(
+        res["not_finished"],
+        serde_json::json!(["b_long", "c_after"])
+    );
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(report.contains("a_short"), "{report}");
-    assert!(!report.contains("b_long"), "{report}");
+    assert!(report.contains("| a_short |"), "{report}");
+    assert!(
+        report.contains("**Incomplete:** 2 scenario(s)") && report.contains("b_long, c_after"),
+        "{report}"
+    );
 }

@@ -10,6 +10,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::ReportError;
+use super::figures::{Figure, PLOTS_DIR, SuiteFigures};
 use super::results::{RunResult, Status, SuiteResults};
 
 /// The published figures (benches/published.json).
@@ -64,7 +65,8 @@ fn point_pointer(code: &str) -> &'static str {
     }
 }
 
-fn metric(run: &RunResult, pointer: &str) -> Option<f64> {
+/// A metric of a run by JSON pointer into its `metrics`, e.g. `/cte_m/steer_axle/rms`.
+pub(crate) fn metric(run: &RunResult, pointer: &str) -> Option<f64> {
     run.metrics.as_ref()?.pointer(pointer)?.as_f64()
 }
 
@@ -113,8 +115,12 @@ configuration hash is printed beside each row. (5) The I-5 speed profile is not 
 capped by lateral acceleration is used. (6) DLC, figure-eight, steering, lookahead, rearward amplification and compute \
 time are this project's additions, with no paper column.";
 
-/// Render the whole report.
-pub fn render(res: &SuiteResults, published: &Published) -> Result<String, ReportError> {
+/// Render the whole report; `figures` says which suite figures exist to link.
+pub fn render(
+    res: &SuiteResults,
+    published: &Published,
+    figures: &SuiteFigures,
+) -> Result<String, ReportError> {
     let mut md = String::new();
     let w = |e: std::fmt::Error| ReportError::Format(e.to_string());
     writeln!(md, "# truckbench report: suite `{}`\n", res.suite).map_err(w)?;
@@ -134,20 +140,56 @@ pub fn render(res: &SuiteResults, published: &Published) -> Result<String, Repor
             .count()
     )
     .map_err(w)?;
+    if !res.not_finished.is_empty() {
+        writeln!(
+            md,
+            "**Incomplete:** {} scenario(s) of this suite did not finish (interrupted or stopped) \
+             and are in no table: {}.\n",
+            res.not_finished.len(),
+            res.not_finished.join(", ")
+        )
+        .map_err(w)?;
+    }
 
     if res.report.published_comparison {
         published_section(&mut md, res, published).map_err(w)?;
+        figure_link(
+            &mut md,
+            figures.published.as_ref(),
+            "Published vs simulated RMS CTE",
+        )
+        .map_err(w)?;
     }
     if res.report.controller_comparison {
         controller_section(&mut md, res).map_err(w)?;
+        figure_link(
+            &mut md,
+            figures.controllers.as_ref(),
+            "RMS CTE per controller",
+        )
+        .map_err(w)?;
     }
     if res.report.tracking_point_study {
         study_section(&mut md, res).map_err(w)?;
+        figure_link(&mut md, figures.study.as_ref(), "Tracking-point study").map_err(w)?;
     }
     metrics_section(&mut md, res).map_err(w)?;
     failures_section(&mut md, res).map_err(w)?;
     attribution_section(&mut md, res).map_err(w)?;
     Ok(md)
+}
+
+/// The image link of a suite figure, or why there is none.
+fn figure_link(md: &mut String, figure: Option<&Figure>, alt: &str) -> std::fmt::Result {
+    match figure {
+        None => Ok(()),
+        Some(Figure::Written(file)) => writeln!(
+            md,
+            "![{alt}]({PLOTS_DIR}/{file})\n\nFailed runs are left out of the figure (n/a in bars); their numbers are in the table.\n"
+        ),
+        Some(Figure::Skipped(why)) => writeln!(md, "*Figure not drawn: {why}.*\n"),
+        Some(Figure::Failed(err)) => writeln!(md, "*Figure could not be written: {err}*\n"),
+    }
 }
 
 fn published_section(

@@ -1,5 +1,6 @@
 //! Reports: `results.json` (versioned, deterministic apart from its timing section),
 //! `report.md` against the published figures, and PNG plots.
+pub mod figures;
 pub mod markdown;
 pub mod plots;
 pub mod results;
@@ -47,9 +48,16 @@ pub enum ReportError {
     Format(String),
 }
 
-/// Write `report.md` next to `results.json`.
-pub fn write_report(res: &results::SuiteResults, dir: &Path) -> Result<(), ReportError> {
+/// Draw the suite figures the report asks for, then write `report.md` next to `results.json`,
+/// linking the figures that were drawn. A figure that fails is named in the report and its error
+/// returned (after report.md is written), so a plotting problem never costs the tables.
+pub fn write_report(
+    res: &results::SuiteResults,
+    dir: &Path,
+) -> Result<Vec<ReportError>, ReportError> {
     let published = markdown::Published::shipped()?;
-    let md = markdown::render(res, &published)?;
-    write_atomic(&dir.join("report.md"), md.as_bytes())
+    let (figures, errors) = figures::write_suite_figures(res, &published, dir);
+    let md = markdown::render(res, &published, &figures)?;
+    write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(errors)
 }

@@ -67,6 +67,10 @@ pub struct SuiteResults {
     pub shard: Option<String>,
     pub report: crate::sim::ReportSpec,
     pub runs: Vec<RunResult>,
+    /// Scenarios selected for this run that have no result (interrupted, never started, or
+    /// stopped by an error), sorted. Empty for a complete run.
+    #[serde(default)]
+    pub not_finished: Vec<String>,
     pub timing: TimingSection,
 }
 
@@ -103,6 +107,7 @@ impl SuiteResults {
         let Some(mut out) = it.next() else {
             return Err(ReportError::Merge("nothing to merge".into()));
         };
+        let mut not_finished = std::mem::take(&mut out.not_finished);
         for p in it {
             if p.suite != out.suite {
                 return Err(ReportError::Merge(format!(
@@ -111,6 +116,7 @@ impl SuiteResults {
                 )));
             }
             out.runs.extend(p.runs);
+            not_finished.extend(p.not_finished);
             out.timing.total_wall_s += p.timing.total_wall_s;
             out.timing.runs.extend(p.timing.runs);
         }
@@ -121,6 +127,10 @@ impl SuiteResults {
                 w[0].name
             )));
         }
+        not_finished.retain(|n| out.runs.iter().all(|r| &r.name != n));
+        not_finished.sort();
+        not_finished.dedup();
+        out.not_finished = not_finished;
         out.shard = None;
         Ok(out)
     }

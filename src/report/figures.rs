@@ -1,0 +1,237 @@
+//! Suite-level figures, built from `results.json` alone so merged shards plot exactly like one
+//! run: published vs simulated RMS CTE, the tracking-point study (paper Fig. 7) and the
+//! per-controller bars, each written to `<out>/plots/` when the suite's report asks for it.
+//!
+//! Failed runs are left out of the figures (drawn as "n/a" in bar charts): a run that left its
+//! lane or diverged has errors of metres that would flatten every other bar; its numbers stay
+//! in the tables, marked failed.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::ReportError;
+use super::markdown::{Published, comparisons, metric, tracking_point_distance_m};
+use super::plots::{BarGroup, StudyPoint, StudySeries};
+use super::results::{RunResult, Status, SuiteResults};
+
+/// Directory of the plots, relative to the output directory (report.md links are relative).
+pub const PLOTS_DIR: &str = "plots";
+pub const PUBLISHED_PNG: &str = "published_vs_simulated.png";
+pub const STUDY_PNG: &str = "tracking_point_study.png";
+pub const CONTROLLERS_PNG: &str = "controller_comparison.png";
+
+/// What happened to one suite figure, for report.md.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Figure {
+    /// Written to `plots/<file>`.
+    Written(&'static str),
+    /// Not drawn, and why (e.g. every run it would show failed).
+    Skipped(String),
+    /// Drawing failed; the error is returned to the caller as well.
+    Failed(String),
+}
+
+/// The suite figures the report asked for; `None` = not asked for.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SuiteFigures {
+    pub published: Option<Figure>,
+    pub study: Option<Figure>,
+    pub controllers: Option<Figure>,
+}
+
+/// The footer line of a figure or table built from these runs: each distinct licence
+/// attribution (ODbL for I-84) and each synthetic road named as such.
+pub fn provenance_footer<'a>(runs: impl IntoIterator<Item = &'a RunResult>) -> String {
+    let mut lines: Vec<String> = runs
+        .into_iter()
+        .map(|r| {
+            provenance_line(
+                r.attribution.as_deref(),
+                r.road_label
+                    .contains("synthetic")
+                    .then_some(r.road.as_str()),
+            )
+        })
+        .filter(|l| !l.is_empty())
+        .collect();
+    lines.sort();
+    lines.dedup();
+    lines.join(" · ")
+}
+
+/// One road's provenance line: its attribution if it has one, else a synthetic-road label.
+pub fn provenance_line(attribution: Option<&str>, synthetic_road: Option<&str>) -> String {
+    match (attribution, synthetic_road) {
+        (Some(a), _) => a.to_string(),
+        (None, Some(name)) => format!("{name}: synthetic stand-in, not survey data"),
+        (None, None) => String::new(),
+    }
+}
+
+fn passed(r: &RunResult) -> bool {
+    r.status == Status::Passed
+}
+
+fn tagged<'a>(res: &'a SuiteResults, tag: &'a str) -> impl Iterator<Item = &'a RunResult> {
+    res.runs
+        .iter()
+        .filter(move |r| r.tags.iter().any(|t| t == tag))
+}
+
+/// Draw the figures `res.report` asks for into `<dir>/plots/`. Every error is also returned, so
+/// the caller can report it after everything else is written.
+pub fn write_suite_figures(
+    res: &SuiteResults,
+    published: &Published,
+    dir: &Path,
+) -> (SuiteFigures, Vec<ReportError>) {
+    let rep = &res.report;
+    if !(rep.published_comparison || rep.tracking_point_study || rep.controller_comparison) {
+        return (SuiteFigures::default(), Vec::new());
+    }
+    let plots = dir.join(PLOTS_DIR);
+    if let Err(source) = std::fs::create_dir_all(&plots) {
+        let e = ReportError::CreateDir {
+            path: plots,
+            source,
+        };
+        let failed = Figure::Failed(e.to_string());
+        let figures = SuiteFigures {
+            published: rep.published_comparison.then(|| failed.clone()),
+            study: rep.tracking_point_study.then(|| failed.clone()),
+            controllers: rep.controller_comparison.then(|| failed.clone()),
+        };
+        return (figures, vec![e]);
+    }
+    let mut errors = Vec::new();
+    let mut draw = |file: &'static str, what: Result<(), ReportError>| -> Figure {
+        match what {
+            Ok(()) => Figure::Written(file),
+            Err(ReportError::NothingToPlot { what, .. }) => Figure::Skipped(what),
+            Err(e) => {
+                let text = e.to_string();
+                errors.push(e);
+                Figure::Failed(text)
+            }
+        }
+    };
+    let mut figures = SuiteFigures::default();
+    if rep.published_comparison {
+        figures.published = Some(draw(
+            PUBLISHED_PNG,
+            published_figure(res, published, &plots),
+        ));
+    }
+    if rep.tracking_point_study {
+        figures.study = Some(draw(STUDY_PNG, study_figure(res, &plots)));
+    }
+    if rep.controller_comparison {
+        figures.controllers = Some(draw(CONTROLLERS_PNG, controllers_figure(res, &plots)));
+    }
+    (figures, errors)
+}
+
+fn published_figure(
+    res: &SuiteResults,
+    published: &Published,
+    plots: &Path,
+) -> Result<(), ReportError> {
+    let rows = comparisons(res, published);
+    let used = rows.iter().filter_map(|c| c.run);
+    let footer = provenance_footer(used);
+    let bars: Vec<(String, f64, Option<f64>)> = rows
+        .iter()
+        .map(|c| {
+            let ours = c.simulated.filter(|_| c.run.is_some_and(passed));
+            (
+                format!(
+                    "{} {} {} {}",
+                    c.row.id,
+                    c.run.map_or(c.row.road.as_str(), |r| r.road_label.as_str()),
+                    c.row.vehicle,
+                    c.row.point
+                ),
+                c.row.rms_cte_m,
+                ours,
+            )
+        })
+        .collect();
+    if !bars.iter().any(|b| b.2.is_some()) {
+        return Err(ReportError::NothingToPlot {
+            path: plots.join(PUBLISHED_PNG),
+            what: "no passed run reproduces a published figure".into(),
+        });
+    }
+    super::plots::plot_published_vs_simulated(&bars, &plots.join(PUBLISHED_PNG), &footer)
+}
+
+fn study_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportError> {
+    let mut groups: BTreeMap<(String, String), Vec<&RunResult>> = BTreeMap::new();
+    for r in tagged(res, "tracking_point_study").filter(|r| passed(r)) {
+        groups
+            .entry((r.road_label.clone(), r.vehicle_code.clone()))
+            .or_default()
+            .push(r);
+    }
+    let series: Vec<StudySeries> = groups
+        .iter()
+        .map(|((road, veh), runs)| StudySeries {
+            label: format!("{road}, vehicle {veh}"),
+            points: runs
+                .iter()
+                .filter_map(|r| {
+                    Some(StudyPoint {
+                        behind_steer_axle_m: tracking_point_distance_m(r)?,
+                        rms_cte_m: metric(r, "/cte_m/tracking_point/rms")?,
+                        max_cte_m: metric(r, "/cte_m/tracking_point/max_abs")?,
+                    })
+                })
+                .collect(),
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    let path = plots.join(STUDY_PNG);
+    if series.is_empty() {
+        return Err(ReportError::NothingToPlot {
+            path,
+            what: "no passed tracking-point-study run".into(),
+        });
+    }
+    let footer = provenance_footer(groups.values().flatten().copied());
+    super::plots::plot_tracking_point_study(&series, &path, &footer)
+}
+
+fn controllers_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportError> {
+    let runs: Vec<&RunResult> = tagged(res, "controllers").collect();
+    // One group per (road, vehicle, axle): the steer axle, and the trailer axle when there is one.
+    let mut groups: BTreeMap<(String, String, &str), Vec<(String, f64)>> = BTreeMap::new();
+    for r in &runs {
+        for (axle, pointer) in [
+            ("SA", "/cte_m/steer_axle/rms"),
+            ("TT", "/cte_m/trailer_axle/rms"),
+        ] {
+            let Some(v) = metric(r, pointer) else {
+                continue;
+            };
+            let v = if passed(r) { v } else { f64::NAN };
+            groups
+                .entry((r.road_label.clone(), r.vehicle_code.clone(), axle))
+                .or_default()
+                .push((r.controller.clone(), v));
+        }
+    }
+    let bar_groups: Vec<BarGroup> = groups
+        .into_iter()
+        .map(|((road, veh, axle), bars)| BarGroup {
+            label: format!("{road} / {veh} / {axle}"),
+            bars,
+        })
+        .collect();
+    super::plots::plot_bars(
+        &bar_groups,
+        "RMS cross-track error per controller (failed runs: n/a)",
+        "RMS cross-track error (m)",
+        &plots.join(CONTROLLERS_PNG),
+        &provenance_footer(runs.iter().copied()),
+    )
+}
