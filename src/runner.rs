@@ -394,22 +394,57 @@ fn record(
     Ok(())
 }
 
-/// Merge shard directories into `out_dir` and write the combined report.
+/// Merge shard directories into `out_dir` and write the combined report; each shard's per-run
+/// plots are copied into `<out_dir>/plots/` so the merged report's links resolve.
 pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, RunnerError> {
     let parts = dirs
         .iter()
         .map(|d| SuiteResults::read(&d.join("results.json")))
         .collect::<Result<Vec<_>, _>>()?;
+    let plots: Vec<(PathBuf, PathBuf)> = dirs
+        .iter()
+        .zip(&parts)
+        .flat_map(|(d, part)| {
+            part.runs
+                .iter()
+                .flat_map(|r| report::plots::run_plot_files(&r.name))
+                .map(move |f| (d.join("plots").join(&f), out_dir.join("plots").join(&f)))
+        })
+        .filter(|(from, to)| from.is_file() && from != to)
+        .collect();
     let merged = SuiteResults::merge(parts)?;
-    std::fs::create_dir_all(out_dir).map_err(|e| RunnerError::OutDir {
-        path: out_dir.to_path_buf(),
+    let dir = if plots.is_empty() {
+        out_dir.to_path_buf()
+    } else {
+        out_dir.join("plots")
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| RunnerError::OutDir {
+        path: dir,
         source: e,
     })?;
     merged.write(out_dir)?;
-    if let Some(e) = report::write_report(&merged, out_dir)?.into_iter().next() {
-        return Err(e.into());
+    // A plot that cannot be copied is reported after the results and report are written.
+    let mut errors: Vec<RunnerError> = plots
+        .iter()
+        .filter_map(|(from, to)| {
+            std::fs::copy(from, to).err().map(|source| {
+                ReportError::Io {
+                    path: to.clone(),
+                    source,
+                }
+                .into()
+            })
+        })
+        .collect();
+    errors.extend(
+        report::write_report(&merged, out_dir)?
+            .into_iter()
+            .map(RunnerError::from),
+    );
+    match errors.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(merged),
     }
-    Ok(merged)
 }
 
 fn file_stem(s: &str) -> String {

@@ -501,13 +501,36 @@ mod suite_figures {
             part.runs = res.runs.iter().skip(i).step_by(2).cloned().collect();
             part.shard = Some(format!("{i}/2"));
             let d = root.join(format!("shard{i}"));
-            std::fs::create_dir_all(&d).unwrap();
+            std::fs::create_dir_all(d.join("plots")).unwrap();
             part.write(&d).unwrap();
+            // Per-run plots as `truckbench suite` leaves them in each shard (content not read).
+            for r in &part.runs {
+                std::fs::write(d.join("plots").join(format!("{}_path.png", r.name)), b"png")
+                    .unwrap();
+            }
             shards.push(d);
         }
         let merged = truckbench::runner::merge_dirs(&shards, &root.join("merged")).unwrap();
         assert_eq!(merged.runs.len(), res.runs.len());
         check_figures(&root.join("merged"));
+        // Every shard's per-run plots are copied over and linked from the merged report.
+        let md = std::fs::read_to_string(root.join("merged/report.md")).unwrap();
+        assert!(md.contains("## Per-run plots"), "{md}");
+        for r in &res.runs {
+            let f = format!("{}_path.png", r.name);
+            assert!(
+                root.join("merged/plots").join(&f).is_file(),
+                "{f} not copied"
+            );
+            assert!(
+                md.contains(&format!("- {}: [{f}](plots/{f})", r.name)),
+                "{f} not linked"
+            );
+        }
+        assert!(
+            !md.contains("_time.png"),
+            "links to plots that do not exist"
+        );
     }
 
     #[test]

@@ -37,6 +37,23 @@ pub struct SuiteFigures {
     pub published: Option<Figure>,
     pub study: Option<Figure>,
     pub controllers: Option<Figure>,
+    /// Per-run plots found under `plots/`, (run name, file names), in run order.
+    pub runs: Vec<(String, Vec<String>)>,
+}
+
+/// The per-run plots (`plot_run`) that exist under `<dir>/plots/`, for report.md to link.
+pub fn run_plots_on_disk(res: &SuiteResults, dir: &Path) -> Vec<(String, Vec<String>)> {
+    res.runs
+        .iter()
+        .map(|r| {
+            let files: Vec<String> = super::plots::run_plot_files(&r.name)
+                .into_iter()
+                .filter(|f| dir.join(PLOTS_DIR).join(f).is_file())
+                .collect();
+            (r.name.clone(), files)
+        })
+        .filter(|(_, files)| !files.is_empty())
+        .collect()
 }
 
 /// The footer line of a figure or table built from these runs: each distinct licence
@@ -86,8 +103,13 @@ pub fn write_suite_figures(
     dir: &Path,
 ) -> (SuiteFigures, Vec<ReportError>) {
     let rep = &res.report;
+    let runs = run_plots_on_disk(res, dir);
     if !(rep.published_comparison || rep.tracking_point_study || rep.controller_comparison) {
-        return (SuiteFigures::default(), Vec::new());
+        let figures = SuiteFigures {
+            runs,
+            ..Default::default()
+        };
+        return (figures, Vec::new());
     }
     let plots = dir.join(PLOTS_DIR);
     if let Err(source) = std::fs::create_dir_all(&plots) {
@@ -100,6 +122,7 @@ pub fn write_suite_figures(
             published: rep.published_comparison.then(|| failed.clone()),
             study: rep.tracking_point_study.then(|| failed.clone()),
             controllers: rep.controller_comparison.then(|| failed.clone()),
+            runs,
         };
         return (figures, vec![e]);
     }
@@ -115,7 +138,10 @@ pub fn write_suite_figures(
             }
         }
     };
-    let mut figures = SuiteFigures::default();
+    let mut figures = SuiteFigures {
+        runs,
+        ..Default::default()
+    };
     if rep.published_comparison {
         figures.published = Some(draw(
             PUBLISHED_PNG,

@@ -174,6 +174,7 @@ pub fn render(
         figure_link(&mut md, figures.study.as_ref(), "Tracking-point study").map_err(w)?;
     }
     metrics_section(&mut md, res).map_err(w)?;
+    run_plots_section(&mut md, &figures.runs).map_err(w)?;
     failures_section(&mut md, res).map_err(w)?;
     attribution_section(&mut md, res).map_err(w)?;
     Ok(md)
@@ -450,6 +451,24 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             fmt_opt(metric(r, "/speed_mps/mean").map(|v| v * 3.6), 1),
             r.config_hash
         )?;
+    }
+    writeln!(md)
+}
+
+fn run_plots_section(md: &mut String, runs: &[(String, Vec<String>)]) -> std::fmt::Result {
+    if runs.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        md,
+        "## Per-run plots\n\nBird's-eye path with 200 m markers; speed, lateral acceleration and CTE per axle over time (paper Figs 8–9).\n"
+    )?;
+    for (name, files) in runs {
+        let links: Vec<String> = files
+            .iter()
+            .map(|f| format!("[{f}]({PLOTS_DIR}/{f})"))
+            .collect();
+        writeln!(md, "- {name}: {}", links.join(" · "))?;
     }
     writeln!(md)
 }

@@ -112,8 +112,7 @@ pub fn plot_run(
         path: out_dir.to_path_buf(),
         source,
     })?;
-    let path_png = out_dir.join(format!("{stem}_path.png"));
-    let time_png = out_dir.join(format!("{stem}_time.png"));
+    let [path_png, time_png] = run_plot_files(stem).map(|f| out_dir.join(f));
     if trace.samples.is_empty() {
         return Err(ReportError::NothingToPlot {
             path: path_png,
@@ -128,6 +127,11 @@ pub fn plot_run(
         draw_time_panels(area, trace, &marks)
     })?;
     Ok(vec![path_png, time_png])
+}
+
+/// File names of [`plot_run`]'s two plots for a run: bird's-eye path, then time series.
+pub fn run_plot_files(stem: &str) -> [String; 2] {
+    [format!("{stem}_path.png"), format!("{stem}_time.png")]
 }
 
 /// Tracking-point study (paper Fig. 7): RMS and max CTE against the tracked point's distance
