@@ -522,8 +522,10 @@ mod suite_figures {
                 root.join("merged/plots").join(&f).is_file(),
                 "{f} not copied"
             );
+            // "ctl_pure pursuit": a space is percent-encoded so the link stays a link.
+            let target = f.replace(' ', "%20");
             assert!(
-                md.contains(&format!("- {}: [{f}](plots/{f})", r.name)),
+                md.contains(&format!("- {}: [{f}](plots/{target})", r.name)),
                 "{f} not linked"
             );
         }

@@ -180,13 +180,21 @@ pub fn render(
     Ok(md)
 }
 
+/// A file name as a Markdown link destination: scenario names may hold spaces or parentheses.
+fn link_target(file: &str) -> String {
+    file.replace(' ', "%20")
+        .replace('(', "%28")
+        .replace(')', "%29")
+}
+
 /// The image link of a suite figure, or why there is none.
 fn figure_link(md: &mut String, figure: Option<&Figure>, alt: &str) -> std::fmt::Result {
     match figure {
         None => Ok(()),
         Some(Figure::Written(file)) => writeln!(
             md,
-            "![{alt}]({PLOTS_DIR}/{file})\n\nFailed runs are left out of the figure (n/a in bars); their numbers are in the table.\n"
+            "![{alt}]({PLOTS_DIR}/{})\n\nFailed runs are left out of the figure (n/a in bars); their numbers are in the table.\n",
+            link_target(file)
         ),
         Some(Figure::Skipped(why)) => writeln!(md, "*Figure not drawn: {why}.*\n"),
         Some(Figure::Failed(err)) => writeln!(md, "*Figure could not be written: {err}*\n"),
@@ -466,7 +474,7 @@ fn run_plots_section(md: &mut String, runs: &[(String, Vec<String>)]) -> std::fm
     for (name, files) in runs {
         let links: Vec<String> = files
             .iter()
-            .map(|f| format!("[{f}]({PLOTS_DIR}/{f})"))
+            .map(|f| format!("[{f}]({PLOTS_DIR}/{})", link_target(f)))
             .collect();
         writeln!(md, "- {name}: {}", links.join(" · "))?;
     }
