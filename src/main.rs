@@ -308,12 +308,29 @@ fn main() -> Result<ExitCode> {
         }
         Command::Merge { dirs, out } => {
             let merged = runner::merge_dirs(&dirs, &out)?;
+            let failed = merged
+                .runs
+                .iter()
+                .filter(|r| r.status == truckbench::report::results::Status::Failed)
+                .count();
             println!(
-                "merged {} scenarios into {}",
+                "merged {} scenarios ({failed} failed) into {}",
                 merged.runs.len(),
                 out.display()
             );
-            Ok(ExitCode::SUCCESS)
+            if !merged.not_finished.is_empty() {
+                eprintln!(
+                    "incomplete: {} scenario(s) did not finish in their shard: {}",
+                    merged.not_finished.len(),
+                    merged.not_finished.join(", ")
+                );
+            }
+            // Same convention as `suite`: 2 = merged, but not every scenario passed.
+            if failed > 0 || !merged.not_finished.is_empty() {
+                Ok(ExitCode::from(2))
+            } else {
+                Ok(ExitCode::SUCCESS)
+            }
         }
     }
 }

@@ -90,3 +90,50 @@ fn results_are_byte_identical_across_jobs_and_repeats_apart_from_timing() {
         assert_eq!(timing["runs"].as_object().unwrap().len(), 4);
     }
 }
+
+/// `--shard I/N` slices merged with `truckbench merge` give the whole run's results.
+#[test]
+fn sharded_and_merged_results_equal_the_whole_run() {
+    let suite = suite_file("suite_tiny.json");
+    let root = fresh_dir("shards");
+    let whole = root.join("whole");
+    assert_eq!(run_suite(&suite, &whole, 1).status.code(), Some(2));
+    let mut shards = Vec::new();
+    for i in 0..2 {
+        let dir = root.join(format!("shard{i}"));
+        let out = suite_common::suite_command(&suite, &dir, 1)
+            .args(["--shard", &format!("{i}/2")])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.code().is_some_and(|c| c == 0 || c == 2),
+            "{out:?}"
+        );
+        let part = read_results(&dir);
+        assert_eq!(part["shard"], format!("{i}/2").as_str());
+        assert_eq!(
+            part["runs"].as_array().unwrap().len(),
+            2,
+            "{i}/2 holds 2 of 4"
+        );
+        shards.push(dir);
+    }
+    let merged = root.join("merged");
+    let out = std::process::Command::new(suite_common::BIN)
+        .arg("merge")
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    // The tiny suite's failing scenario makes the merge exit 2, like the suite itself.
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let (_, whole_value) = without_timing(&whole);
+    let (_, merged_value) = without_timing(&merged);
+    assert_eq!(merged_value, whole_value);
+    assert!(
+        std::fs::read(merged.join("report.md")).unwrap()
+            == std::fs::read(whole.join("report.md")).unwrap(),
+        "merged report.md differs from the whole run's"
+    );
+}
