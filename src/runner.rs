@@ -395,10 +395,10 @@ fn record(
             &prep.road,
         )?;
     }
-    if g.remaining == 0 {
-        if let Some(r) = g.recorder.take() {
-            r.finish()?;
-        }
+    if g.remaining == 0
+        && let Some(r) = g.recorder.take()
+    {
+        r.finish()?;
     }
     Ok(())
 }

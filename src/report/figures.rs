@@ -227,10 +227,13 @@ fn study_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportError> {
     super::plots::plot_tracking_point_study(&series, &path, &footer)
 }
 
+/// (road label, vehicle code, axle code) of one group of controller bars.
+type GroupKey = (String, String, &'static str);
+
 fn controllers_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportError> {
     let runs: Vec<&RunResult> = tagged(res, "controllers").collect();
     // One group per (road, vehicle, axle): the steer axle, and the trailer axle when there is one.
-    let mut groups: BTreeMap<(String, String, &str), Vec<(String, f64)>> = BTreeMap::new();
+    let mut groups: BTreeMap<GroupKey, Vec<(String, f64)>> = BTreeMap::new();
     for r in &runs {
         for (axle, pointer) in [
             ("SA", "/cte_m/steer_axle/rms"),
