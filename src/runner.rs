@@ -97,16 +97,25 @@ pub fn config_hash(s: &Scenario) -> String {
     digest.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 
+/// Commit of the crate the binary was built from, with `-dirty` when tracked files differ from
+/// it (the numbers then come from code no commit holds).
 fn git_revision() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short=12", "HEAD"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .ok()
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+    };
+    let Some(rev) = git(&["rev-parse", "--short=12", "HEAD"])
         .filter(|o| o.status.success())
         .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    else {
+        return "unknown".into();
+    };
+    // `git diff --quiet` exits 1 when tracked files differ from HEAD.
+    let dirty = git(&["diff", "--quiet", "HEAD"]).is_some_and(|o| o.status.code() == Some(1));
+    format!("{}{}", rev.trim(), if dirty { "-dirty" } else { "" })
 }
 
 pub fn machine() -> String {
@@ -163,11 +172,10 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
 /// The line every plot and table built from a road must carry.
 pub fn footer_for(prep: &Prepared) -> String {
     let p = &prep.road.provenance;
-    match (&p.attribution, p.synthetic) {
-        (Some(a), _) => a.clone(),
-        (None, true) => format!("{}: synthetic stand-in, not survey data", prep.road.name),
-        (None, false) => String::new(),
-    }
+    report::figures::provenance_line(
+        p.attribution.as_deref(),
+        p.synthetic.then_some(prep.road.name.as_str()),
+    )
 }
 
 /// Run (a shard of) a suite. Every scenario is prepared first, so a bad file fails before any
@@ -209,6 +217,7 @@ pub fn run_suite(
         shard: opts.shard.map(|s| format!("{}/{}", s.index, s.count)),
         report: suite.report.clone(),
         runs: Vec::new(),
+        not_finished: Vec::new(),
         timing: TimingSection {
             machine: machine(),
             jobs: opts.jobs,
@@ -306,14 +315,18 @@ pub fn run_suite(
     });
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
     results.timing.total_wall_s = wall.elapsed().as_secs_f64();
+    let mut not_finished: Vec<String> = prepared
+        .iter()
+        .map(|p| p.scenario.name.clone())
+        .filter(|n| results.runs.iter().all(|r| &r.name != n))
+        .collect();
+    not_finished.sort();
+    results.not_finished = not_finished;
     results.write(&out_dir)?;
-    report::write_report(&results, &out_dir)?;
-    if let Some(e) = errors
-        .into_inner()
-        .unwrap_or_else(|p| p.into_inner())
-        .into_iter()
-        .next()
-    {
+    let figure_errors = report::write_report(&results, &out_dir)?;
+    let mut errors = errors.into_inner().unwrap_or_else(|p| p.into_inner());
+    errors.extend(figure_errors.into_iter().map(RunnerError::from));
+    if let Some(e) = errors.into_iter().next() {
         return Err(e);
     }
     Ok(SuiteOutcome {
@@ -382,28 +395,65 @@ fn record(
             &prep.road,
         )?;
     }
-    if g.remaining == 0 {
-        if let Some(r) = g.recorder.take() {
-            r.finish()?;
-        }
+    if g.remaining == 0
+        && let Some(r) = g.recorder.take()
+    {
+        r.finish()?;
     }
     Ok(())
 }
 
-/// Merge shard directories into `out_dir` and write the combined report.
+/// Merge shard directories into `out_dir` and write the combined report; each shard's per-run
+/// plots are copied into `<out_dir>/plots/` so the merged report's links resolve.
 pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, RunnerError> {
     let parts = dirs
         .iter()
         .map(|d| SuiteResults::read(&d.join("results.json")))
         .collect::<Result<Vec<_>, _>>()?;
+    let plots: Vec<(PathBuf, PathBuf)> = dirs
+        .iter()
+        .zip(&parts)
+        .flat_map(|(d, part)| {
+            part.runs
+                .iter()
+                .flat_map(|r| report::plots::run_plot_files(&r.name))
+                .map(move |f| (d.join("plots").join(&f), out_dir.join("plots").join(&f)))
+        })
+        .filter(|(from, to)| from.is_file() && from != to)
+        .collect();
     let merged = SuiteResults::merge(parts)?;
-    std::fs::create_dir_all(out_dir).map_err(|e| RunnerError::OutDir {
-        path: out_dir.to_path_buf(),
+    let dir = if plots.is_empty() {
+        out_dir.to_path_buf()
+    } else {
+        out_dir.join("plots")
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| RunnerError::OutDir {
+        path: dir,
         source: e,
     })?;
     merged.write(out_dir)?;
-    report::write_report(&merged, out_dir)?;
-    Ok(merged)
+    // A plot that cannot be copied is reported after the results and report are written.
+    let mut errors: Vec<RunnerError> = plots
+        .iter()
+        .filter_map(|(from, to)| {
+            std::fs::copy(from, to).err().map(|source| {
+                ReportError::Io {
+                    path: to.clone(),
+                    source,
+                }
+                .into()
+            })
+        })
+        .collect();
+    errors.extend(
+        report::write_report(&merged, out_dir)?
+            .into_iter()
+            .map(RunnerError::from),
+    );
+    match errors.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(merged),
+    }
 }
 
 fn file_stem(s: &str) -> String {
