@@ -38,6 +38,7 @@ fn settled_plant(params: &VehicleParams, road: &Road, mesh: &RoadMesh) -> Plant 
             z_m: rp.surface_z_at(0.0),
             yaw_rad: rp.heading_rad,
             speed_mps: SPEED_MPS,
+            ..Default::default()
         },
         &PlantConfig::default(),
     )

@@ -16,6 +16,7 @@ fn state_places_axles_hitch_and_trailer_points_from_the_geometry() {
         z_m: 0.0,
         yaw_rad: yaw,
         speed_mps: 10.0,
+        ..Default::default()
     };
     let plant = Plant::new(
         &p,

@@ -218,6 +218,9 @@ pub fn run_with_progress(
             y_m: sy,
             z_m: start.surface_z_at(scn.initial_offset_m),
             yaw_rad: start.heading_rad,
+            // On the road's grade and cross-slope, so every axle starts on the surface.
+            pitch_rad: start.grade.atan(),
+            roll_rad: -start.superelevation.atan(),
             speed_mps: target0,
         },
         &scn.physics,

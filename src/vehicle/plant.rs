@@ -70,7 +70,7 @@ impl Default for PlantConfig {
 }
 
 /// Initial pose of the tractor's steer-axle centre (ground level) and forward speed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartPose {
     pub x_m: f64,
@@ -78,6 +78,13 @@ pub struct StartPose {
     /// Ground height under the steer axle [m].
     pub z_m: f64,
     pub yaw_rad: f64,
+    /// Nose-up pitch [rad], e.g. atan(grade): a level start on a 6 % grade puts the trailer
+    /// axle 0.6 m into or above the road and the first step diverges.
+    #[serde(default)]
+    pub pitch_rad: f64,
+    /// Left-side-up roll [rad], e.g. −atan(superelevation).
+    #[serde(default)]
+    pub roll_rad: f64,
     pub speed_mps: f64,
 }
 
@@ -85,11 +92,8 @@ impl StartPose {
     /// At the world origin heading east (+x): the flat-pad manoeuvres.
     pub fn at_origin(speed_mps: f64) -> Self {
         Self {
-            x_m: 0.0,
-            y_m: 0.0,
-            z_m: 0.0,
-            yaw_rad: 0.0,
             speed_mps,
+            ..Self::default()
         }
     }
 }
@@ -211,7 +215,10 @@ impl Plant {
         }
 
         let t = &params.tractor;
-        let rot = Rotation::from_rotation_z(start.yaw_rad);
+        // Yaw, then pitch about the yawed y (nose up = negative rotation about y), then roll.
+        let rot = Rotation::from_rotation_z(start.yaw_rad)
+            * Rotation::from_rotation_y(-start.pitch_rad)
+            * Rotation::from_rotation_x(start.roll_rad);
         let origin = Vector::new(start.x_m, start.y_m, start.z_m);
         let world_pose = |local: Vector| Pose::from_parts(origin + rot * local, rot);
         let loads = params.static_loads();

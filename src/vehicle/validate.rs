@@ -158,16 +158,6 @@ fn run(
     Ok(plant)
 }
 
-fn at_origin(speed_mps: f64) -> StartPose {
-    StartPose {
-        x_m: 0.0,
-        y_m: 0.0,
-        z_m: 0.0,
-        yaw_rad: 0.0,
-        speed_mps,
-    }
-}
-
 /// Running mean over the samples after `from_s`.
 #[derive(Debug, Default, Clone, Copy)]
 struct Mean {
@@ -202,7 +192,7 @@ pub fn static_load_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleE
         // dynamics (springs, dampers, fifth-wheel chain), not from the initial preload balance.
         StartPose {
             z_m: 0.05,
-            ..at_origin(0.0)
+            ..StartPose::at_origin(0.0)
         },
         0.0,
         Driver::Coast,
@@ -321,7 +311,7 @@ fn steady_circle(
     run(
         params,
         ground,
-        at_origin(speed_mps),
+        StartPose::at_origin(speed_mps),
         steer_rad,
         Driver::HoldSpeed(speed_mps),
         duration_s,
@@ -497,6 +487,7 @@ pub fn straight_run_checks(
         z_m: 0.0,
         yaw_rad: 0.0,
         speed_mps: u,
+        ..Default::default()
     };
     let mut max_drift: f64 = 0.0;
     let mut speed = Mean::default();
@@ -555,7 +546,7 @@ pub fn coast_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> 
         plane_ground(1000.0, 0.0, Vector3::zeros())?,
         StartPose {
             x_m: -800.0,
-            ..at_origin(u)
+            ..StartPose::at_origin(u)
         },
         0.0,
         Driver::Coast,
@@ -641,6 +632,7 @@ pub fn grade_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> 
         z_m: -1200.0 * grade,
         yaw_rad: 0.0,
         speed_mps: 0.9 * v_pred,
+        ..Default::default()
     };
     let plant = run(
         params,
@@ -674,6 +666,7 @@ fn trajectory(
         z_m: offset.z,
         yaw_rad: 0.3,
         speed_mps: 20.0,
+        ..Default::default()
     };
     let mut plant = Plant::new(params, plane_ground(600.0, 0.0, offset)?, start, &cfg)?;
     let mut path = Vec::new();
@@ -733,7 +726,7 @@ pub fn divergence_check(params: &VehicleParams) -> Result<Vec<Check>, VehicleErr
     let result = run(
         &bad,
         plane_ground(500.0, 0.0, Vector3::zeros())?,
-        at_origin(20.0),
+        StartPose::at_origin(20.0),
         0.0,
         Driver::Coast,
         10.0,
