@@ -119,6 +119,7 @@ fn scenario(
         end_station_m: None,
         duration_s: Some(duration_s),
         physics: Default::default(),
+        course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
         tags: vec!["bench".into()],
         seed: 0,

@@ -528,6 +528,7 @@ pub fn single_run_suite(
         end_station_m: None,
         duration_s: None,
         physics: Default::default(),
+        course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
         tags: vec!["run".into()],
         seed: 0,

@@ -8,7 +8,9 @@ mod trace;
 use std::path::PathBuf;
 
 pub use run::{CONTROL_DT_S, Prepared, RunOutput, body_boxes, load_road, run, run_with_progress};
-pub use scenario::{ReportSpec, Scenario, Suite, Sweep, resolve_path, suites_dir};
+pub use scenario::{
+    DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, resolve_path, suites_dir,
+};
 pub use trace::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample};
 
 /// Why a scenario could not be set up or run.

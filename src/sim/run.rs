@@ -25,6 +25,9 @@ use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 pub const CONTROL_DT_S: f64 = 0.01;
 /// Projection window around the previous station (controller.md §2).
 const PROJECTION_WINDOW_M: f64 = 20.0;
+/// Below this speed of the tracking point its course is ill-defined and the body heading is used
+/// (controller.md §1).
+const COURSE_MIN_SPEED_MPS: f64 = 2.0;
 
 /// Everything needed to run a scenario, loaded and checked before the clock starts.
 pub struct Prepared {
@@ -59,6 +62,12 @@ pub fn load_road(name_or_path: &str) -> Result<Road, SimError> {
 
 impl Prepared {
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        if !(scenario.course_filter_s >= 0.0 && scenario.course_filter_s.is_finite()) {
+            return Err(SimError::Config(format!(
+                "scenario '{}': course_filter_s must be ≥ 0 s and finite, got {}",
+                scenario.name, scenario.course_filter_s
+            )));
+        }
         let road = load_road(&scenario.road)?;
         let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
         let params = VehicleParams::from_file(&resolve_path(&scenario.vehicle))?;
@@ -243,6 +252,7 @@ pub fn run_with_progress(
     let mut saturated = [false; 3];
     let mut interrupted = false;
     let mut tick: usize = 0;
+    let mut slip_lp_rad = 0.0_f64;
     loop {
         let state = plant.state();
         if tick % ticks_per_control == 0 {
@@ -251,13 +261,18 @@ pub fn run_with_progress(
                 break;
             }
             let (p, body) = tracking_point(&state, &tp)?;
-            // controller.md §1 asks for the course of the point's velocity above 2 m/s. Measured
-            // on the rapier plant, feeding that course destabilised the clothoid loop on a
-            // straight (CTE growing to 1.4 m in 10 s) and pure pursuit (5.8 m), while the body
-            // heading gives 0.13 m RMS; the point-velocity read-out is under investigation, so
-            // the body heading of the unit carrying the point is used.
+            // controller.md §1: the heading of P is the course of P's own velocity above
+            // 2 m/s (the LUT maps the curvature of P's path, so the plan must start along it);
+            // its sideslip against the body is low-passed (`course_filter_s`).
             let body_heading = body.yaw_rad();
-            let course = body_heading;
+            let v_p = body.velocity_at(p);
+            let slip = if v_p.xy().norm() > COURSE_MIN_SPEED_MPS {
+                crate::road::wrap_angle(v_p.y.atan2(v_p.x) - body_heading)
+            } else {
+                0.0
+            };
+            slip_lp_rad += (slip - slip_lp_rad) * (CONTROL_DT_S / scn.course_filter_s).min(1.0);
+            let course = body_heading + slip_lp_rad;
             let (station, cte_tp, heading_error) = trackers[0].cte(road, &p, course);
             let tractor_yaw = state.tractor.yaw_rad();
             let (_, cte_sa, _) = trackers[1].cte(road, &state.steer_axle, tractor_yaw);

@@ -57,6 +57,15 @@ pub struct Scenario {
     /// Physics settings (dt 1 ms by default, vehicle-physics.md §2.3).
     #[serde(default)]
     pub physics: PlantConfig,
+    /// Time constant of the low-pass on the tracking point's sideslip (course of its velocity −
+    /// body heading), s; the controller's heading is body heading + filtered sideslip, so plans
+    /// start along P's path in steady cornering (controller.md §1) without feeding back the fast
+    /// sideslip transients. Default 3 s [ENG], measured on the rapier plant: 0 (the raw course)
+    /// leaves the lane on every paper road at 89 km/h; 1 s loses the FHWA lane change for
+    /// tracking points ≥ 2.5 m; 3 s holds all 21 `paper` runs and halves the paper roads' SA
+    /// RMS against the plain body heading (figure-eight at the steer axle 0.033 vs 0.116 m).
+    #[serde(default = "default_course_filter_s")]
+    pub course_filter_s: f64,
     /// Metric windows and lane width.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -66,6 +75,13 @@ pub struct Scenario {
     /// Seed for anything random (nothing in the loop is random today; recorded for sweeps).
     #[serde(default)]
     pub seed: u64,
+}
+
+/// See [`Scenario::course_filter_s`].
+pub const DEFAULT_COURSE_FILTER_S: f64 = 3.0;
+
+fn default_course_filter_s() -> f64 {
+    DEFAULT_COURSE_FILTER_S
 }
 
 /// Expand one scenario over values of one field.
