@@ -448,9 +448,8 @@ fn draw_panel(
         } else {
             chart.draw_series(LineSeries::new(line.points.iter().copied(), style))?
         };
-        anno.label(line.label.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], legend_colour.stroke_width(2))
-        });
+        anno.label(line.label.clone())
+            .legend(line_swatch(legend_colour.stroke_width(2)));
         if line.markers {
             chart.draw_series(
                 line.points
@@ -460,6 +459,11 @@ fn draw_panel(
         }
     }
     draw_legend(&mut chart)
+}
+
+/// Legend entry of a line series: a short stroke in the series' style.
+fn line_swatch(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style)
 }
 
 type Chart<'a, 'b> =
@@ -564,9 +568,7 @@ fn draw_birds_eye(area: &Area, trace: &Trace, road: &Road, marks: &[StationMark]
                 trailer_colour.stroke_width(2),
             ))?
             .label("trailer axle")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], trailer_colour.stroke_width(2))
-            });
+            .legend(line_swatch(trailer_colour.stroke_width(2)));
     }
     chart
         .draw_series(LineSeries::new(
@@ -574,16 +576,14 @@ fn draw_birds_eye(area: &Area, trace: &Trace, road: &Road, marks: &[StationMark]
             tracked_colour.stroke_width(2),
         ))?
         .label("tracked point")
-        .legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], tracked_colour.stroke_width(2))
-        });
+        .legend(line_swatch(tracked_colour.stroke_width(2)));
     chart
         .draw_series(LineSeries::new(
             road_pts.iter().copied(),
             ROAD_GREY.stroke_width(1),
         ))?
         .label("road centreline")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ROAD_GREY.stroke_width(1)));
+        .legend(line_swatch(ROAD_GREY.stroke_width(1)));
 
     let label_every = label_stride(marks.len());
     let label_style = TextStyle::from((FONT, SMALL_PX).into_font()).color(&BLACK);
