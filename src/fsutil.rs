@@ -1,4 +1,5 @@
-//! File helpers shared by every writer of results and tables.
+//! File helpers shared by every writer of results and tables, and the content hash that pins
+//! one file to another (a LUT to its vehicle, road metadata to its road).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -31,4 +32,13 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), (PathBuf, std::
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// SHA-256 of bytes as lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }

@@ -135,15 +135,11 @@ pub fn machine() -> String {
 pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
     let s = &prep.scenario;
     let road = &prep.road;
-    let road_label = if road.provenance.synthetic && !road.name.contains("synthetic") {
-        format!("{} (synthetic)", road.name)
-    } else {
-        road.name.clone()
-    };
     RunResult {
         name: s.name.clone(),
         road: s.road.clone(),
-        road_label,
+        road_label: format!("{} ({})", road.name, road.provenance.label()),
+        road_provenance: road.provenance.record.clone(),
         vehicle: s.vehicle.clone(),
         vehicle_code: if prep.params.has_trailer() { "B" } else { "A" }.into(),
         controller: s
@@ -154,7 +150,7 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
         tags: s.tags.clone(),
         config_hash: config_hash(s),
         config: serde_json::to_value(s).unwrap_or_default(),
-        attribution: road.provenance.attribution.clone(),
+        attribution: road.provenance.attribution().map(String::from),
         status: if out.failures.is_empty() {
             Status::Passed
         } else {
@@ -172,10 +168,7 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
 /// The line every plot and table built from a road must carry.
 pub fn footer_for(prep: &Prepared) -> String {
     let p = &prep.road.provenance;
-    report::figures::provenance_line(
-        p.attribution.as_deref(),
-        p.synthetic.then_some(prep.road.name.as_str()),
-    )
+    report::figures::provenance_line(&prep.road.name, p.label(), p.attribution())
 }
 
 /// Run (a shard of) a suite. Every scenario is prepared first, so a bad file fails before any

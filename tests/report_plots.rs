@@ -335,23 +335,20 @@ mod suite_figures {
     use truckbench::report::results::{RunResult, SCHEMA_VERSION, Status, SuiteResults};
     use truckbench::sim::ReportSpec;
 
-    use super::{ODBL, Png, assert_plot, out_dir};
+    use super::{Png, assert_plot, out_dir};
 
     fn cte(rms: f64) -> Value {
         json!({ "rms": rms, "max_abs": 3.0 * rms, "p95_abs": 2.0 * rms })
     }
 
     fn run(name: &str, road: &str, veh: &str, tags: &[&str], tp_m: f64, rms: f64) -> RunResult {
-        let i84 = road.starts_with("i84");
-        let synthetic = road.starts_with("i5");
+        let provenance = truckbench::road::shipped(road).unwrap().provenance;
+        let attribution = provenance.attribution();
         RunResult {
             name: name.into(),
             road: road.into(),
-            road_label: if synthetic {
-                format!("{road} (synthetic)")
-            } else {
-                road.into()
-            },
+            road_label: format!("{road} ({})", provenance.label()),
+            road_provenance: provenance.record.clone(),
             vehicle: format!("vehicles/{veh}.json"),
             vehicle_code: veh.into(),
             controller: "clothoid".into(),
@@ -359,7 +356,7 @@ mod suite_figures {
             tags: tags.iter().map(|t| t.to_string()).collect(),
             config_hash: "000000000000".into(),
             config: Value::Null,
-            attribution: i84.then(|| super::ODBL.to_string()),
+            attribution: attribution.map(String::from),
             status: Status::Passed,
             failures: Vec::new(),
             metrics: Some(json!({ "cte_m": {
@@ -454,7 +451,8 @@ mod suite_figures {
                 .count()
                 > 1200
         });
-        rule && png.dark_pixels_in_rows(png.height - 22, png.height) > 300
+        // The footer may wrap onto a second line: count text over the whole strip.
+        rule && png.dark_pixels_in_rows(png.height - 60, png.height) > 300
     }
 
     fn check_figures(dir: &Path) {
@@ -462,11 +460,12 @@ mod suite_figures {
         let published = assert_plot(&plots.join("published_vs_simulated.png"), 1400, 900);
         let controllers = assert_plot(&plots.join("controller_comparison.png"), 1400, 900);
         let study = assert_plot(&plots.join("tracking_point_study.png"), 1400, 900);
-        // Built from I-84 runs: the attribution is printed in the footer strip (which lines,
-        // provenance_footer_names_odbl_and_synthetic_roads_once checks). The study shows the
-        // figure-eight only (the failed lane-change runs are left out): no footer needed.
-        assert!(has_footer(&published) && has_footer(&controllers));
-        assert!(!has_footer(&study));
+        // Every figure names its roads' data labels and attributions in the footer strip
+        // (which lines, provenance_footer_names_each_road_label_and_attribution_once checks);
+        // the study shows the figure-eight only, labelled project test geometry.
+        assert!(has_footer(&published), "published figure has no footer");
+        assert!(has_footer(&controllers), "controller figure has no footer");
+        assert!(has_footer(&study), "study figure has no footer");
 
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
         for png in [
@@ -557,12 +556,16 @@ mod suite_figures {
     }
 
     #[test]
-    fn provenance_footer_names_odbl_and_synthetic_roads_once() {
+    fn provenance_footer_names_each_road_label_and_attribution_once() {
         let res = suite();
         let footer = provenance_footer(&res.runs);
-        assert_eq!(footer.matches(ODBL).count(), 1, "{footer}");
+        assert_eq!(
+            footer.matches("OpenStreetMap contributors").count(),
+            1,
+            "{footer}"
+        );
         assert!(
-            footer.contains("i5_shasta_lake: synthetic stand-in, not survey data"),
+            footer.contains("i5_shasta_lake: real x/y (Caltrans), placeholder profile. Source: California Department of Transportation (Caltrans)"),
             "{footer}"
         );
         let f8: Vec<&RunResult> = res
@@ -570,7 +573,7 @@ mod suite_figures {
             .iter()
             .filter(|r| r.road == "figure_eight")
             .collect();
-        assert_eq!(provenance_footer(f8), "");
+        assert_eq!(provenance_footer(f8), "figure_eight: project test geometry");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! JSON form, and the centreline export loading back as the same road.
 
 use truckbench::road::{
-    self, ODBL_ATTRIBUTION, Road,
+    self, Road,
     inspect::{self, RoadSummary},
 };
 
@@ -36,13 +36,13 @@ fn cabbage_hill_wb_summary_matches_the_design_notes() {
     );
     assert!((s.max_abs_superelevation - 0.08).abs() < 1e-3);
     assert!(s.z_min_m.abs() < 0.01 && (s.z_max_m - 516.0).abs() < 0.01);
-    assert_eq!(s.attribution.as_deref(), Some(ODBL_ATTRIBUTION));
-    assert!(!s.synthetic);
+    assert!(s.attribution.unwrap_or_default().contains("OpenStreetMap"));
+    assert_eq!(s.label, "real x/y (OpenStreetMap), synthetic profile");
 }
 
 #[test]
-fn shasta_summary_matches_its_design_table() {
-    let s = RoadSummary::of(&road::shipped("i5_shasta_lake").unwrap());
+fn synthetic_shasta_summary_matches_its_design_table() {
+    let s = RoadSummary::of(&road::shipped("i5_shasta_synthetic").unwrap());
     print!("{s}");
     // roads.md §4: 4,280 m, R_min 650 m (curve 4), 149° of turning, e peak 0.068, 26 m rise.
     // Radius within 1 % (±6.5 m): κ at the rows is dψ/ds of the heading cubic, which
@@ -57,7 +57,7 @@ fn shasta_summary_matches_its_design_table() {
         s.total_turning_deg
     );
     assert!((s.max_abs_superelevation - 0.068).abs() < 0.002);
-    assert!(s.synthetic && s.attribution.is_none());
+    assert!(s.label.contains("synthetic") && s.attribution.is_none());
 }
 
 #[test]
@@ -66,7 +66,8 @@ fn straight_has_no_minimum_radius_and_json_says_null() {
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert!(v["min_radius_m"].is_null(), "{text}");
     assert_eq!(v["length_m"], 3000.0);
-    assert_eq!(v["synthetic"], false);
+    assert_eq!(v["label"], "project test geometry");
+    assert_eq!(v["provenance"]["licence"], "project");
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Loading the shipped roads: lengths, provenance labels, name resolution.
 
-use truckbench::road::{self, ODBL_ATTRIBUTION, RoadError};
+use truckbench::road::{self, RoadError};
 
 #[test]
 fn cabbage_hill_wb_loads_with_odbl_attribution_and_file_length() {
@@ -10,8 +10,9 @@ fn cabbage_hill_wb_loads_with_odbl_attribution_and_file_length() {
         "{}",
         r.length_m()
     );
-    assert_eq!(r.provenance.attribution.as_deref(), Some(ODBL_ATTRIBUTION));
-    assert!(!r.provenance.synthetic);
+    let attribution = r.provenance.attribution().unwrap_or_default();
+    assert!(attribution.starts_with("Road geometry © OpenStreetMap contributors"));
+    assert!(attribution.contains("ODbL"));
     assert_eq!(r.lane_width_m, 3.6);
     // The file starts at (0, 0) 516 m above the low end and descends to 0 (roads.md §3.2).
     let (a, b) = (r.eval(0.0), r.eval(r.length_m()));
@@ -20,20 +21,36 @@ fn cabbage_hill_wb_loads_with_odbl_attribution_and_file_length() {
 }
 
 #[test]
-fn shasta_stand_in_is_labelled_synthetic() {
-    let r = road::shipped("i5_shasta_lake").unwrap();
-    assert!(r.provenance.synthetic);
-    assert!(r.name.contains("synthetic"), "{}", r.name);
-    assert!(r.provenance.attribution.is_none());
+fn shasta_stand_in_is_labelled_synthetic_by_its_metadata() {
+    let r = road::shipped("i5_shasta_synthetic").unwrap();
+    assert_eq!(r.provenance.label(), "synthetic stand-in, not survey data");
+    assert!(r.provenance.attribution().is_none());
     assert!((r.length_m() - 4280.0).abs() < 0.01 * 4280.0);
+}
+
+#[test]
+fn real_shasta_road_carries_the_caltrans_attribution() {
+    let r = road::shipped("i5_shasta_lake").unwrap();
+    assert_eq!(
+        r.provenance.label(),
+        "real x/y (Caltrans), placeholder profile"
+    );
+    assert_eq!(
+        r.provenance.attribution(),
+        Some(
+            "Source: California Department of Transportation (Caltrans), State Highway Network lines and postmiles."
+        )
+    );
+    assert!((r.length_m() - 9645.0).abs() < 10.0, "{}", r.length_m());
 }
 
 #[test]
 fn file_rows_are_reproduced_with_exact_heading_and_position_within_the_rounding() {
     // Headings pass through every row; positions, integrated from them, stay within the
     // 0.01 m rounding of the rows' x, y; curvature is dψ/ds, the file's exact clothoid κ.
-    let text = std::fs::read_to_string(road::shipped_dir().join("i5_shasta_lake.csv")).unwrap();
-    let r = road::shipped("i5_shasta_lake").unwrap();
+    let text =
+        std::fs::read_to_string(road::shipped_dir().join("i5_shasta_synthetic.csv")).unwrap();
+    let r = road::shipped("i5_shasta_synthetic").unwrap();
     let (mut worst_xy, mut worst_k) = (0.0f64, 0.0f64);
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();

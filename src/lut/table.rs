@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
+
+pub use crate::fsutil::sha256_hex;
 
 use super::LutError;
 use super::procedure::Procedure;
@@ -272,13 +273,6 @@ pub fn sha256_file(path: &Path) -> Result<String, LutError> {
     Ok(sha256_hex(&bytes))
 }
 
-/// SHA-256 of bytes as lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
 
 /// Atomic write (see [`crate::fsutil::write_atomically`]) with the LUT error type.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), LutError> {

@@ -4,7 +4,7 @@ use std::net::{TcpStream, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use rerun::archetypes::{LineStrips3D, Mesh3D, ViewCoordinates};
+use rerun::archetypes::{LineStrips3D, Mesh3D, TextDocument, ViewCoordinates};
 use rerun::components::LineStrip3D;
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder};
 
@@ -170,6 +170,12 @@ impl Recorder {
             &Mesh3D::new(vertices.iter().map(|v| f32x3(v.coords.into())))
                 .with_triangle_indices(mesh.triangles().iter().copied())
                 .with_vertex_colors(vertices.iter().map(|v| height_colour(v.z, z_min, z_max))),
+        )?;
+
+        // The attribution travels with the recording as it does with plots and tables.
+        self.log_static(
+            "/road/provenance",
+            &TextDocument::new(provenance_text(road)),
         )
     }
 
@@ -294,4 +300,17 @@ fn check_reachable(url: &str) -> Result<(), RecordError> {
         }
     }
     Err(unreachable(last))
+}
+
+/// The road's label, parts, source, licence and attribution as plain text.
+fn provenance_text(road: &Road) -> String {
+    let p = &road.provenance;
+    let mut lines = vec![format!("{}: {}", road.name, p.label())];
+    if let Some(r) = &p.record {
+        lines.push(r.parts_line());
+        lines.push(format!("Source: {}", r.source));
+        lines.push(format!("Licence: {}", r.licence));
+    }
+    lines.extend(p.attribution().map(String::from));
+    lines.join("\n")
 }

@@ -56,32 +56,29 @@ pub fn run_plots_on_disk(res: &SuiteResults, dir: &Path) -> Vec<(String, Vec<Str
         .collect()
 }
 
-/// The footer line of a figure or table built from these runs: each distinct licence
-/// attribution (ODbL for I-84) and each synthetic road named as such.
+/// The footer line of a figure or table built from these runs: each road's data label and
+/// attribution, once.
 pub fn provenance_footer<'a>(runs: impl IntoIterator<Item = &'a RunResult>) -> String {
     let mut lines: Vec<String> = runs
         .into_iter()
         .map(|r| {
-            provenance_line(
-                r.attribution.as_deref(),
-                r.road_label
-                    .contains("synthetic")
-                    .then_some(r.road.as_str()),
-            )
+            let label = r
+                .road_provenance
+                .as_ref()
+                .map_or(crate::road::USER_ROAD_LABEL, |p| p.label.as_str());
+            provenance_line(&r.road, label, r.attribution.as_deref())
         })
-        .filter(|l| !l.is_empty())
         .collect();
     lines.sort();
     lines.dedup();
     lines.join(" · ")
 }
 
-/// One road's provenance line: its attribution if it has one, else a synthetic-road label.
-pub fn provenance_line(attribution: Option<&str>, synthetic_road: Option<&str>) -> String {
-    match (attribution, synthetic_road) {
-        (Some(a), _) => a.to_string(),
-        (None, Some(name)) => format!("{name}: synthetic stand-in, not survey data"),
-        (None, None) => String::new(),
+/// One road's provenance line: "road: data label", then its attribution if it has one.
+pub fn provenance_line(road: &str, label: &str, attribution: Option<&str>) -> String {
+    match attribution {
+        Some(a) => format!("{road}: {label}. {a}"),
+        None => format!("{road}: {label}"),
     }
 }
 

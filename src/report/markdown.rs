@@ -106,11 +106,12 @@ pub fn comparisons<'a>(res: &'a SuiteResults, published: &'a Published) -> Vec<C
         .collect()
 }
 
-const CAVEATS: &str = "Caveats (published-results.md §5): (1) the I-5 road is a **synthetic stand-in**, and the I-84 \
-road is reconstructed from simplified OpenStreetMap polylines with synthetic z, grade and superelevation; event times \
+const CAVEATS: &str = "Caveats: (1) the roads are not the paper's TruckSim roads: each road's real, synthetic and \
+placeholder parts are listed under *Road data* below (on I-5 the x/y are real Caltrans linework but the profile is a flat \
+placeholder; on I-84 the x/y are simplified OpenStreetMap polylines with synthetic z, grade and superelevation); event times \
 will not line up exactly. (2) The plant is rapier3d-f64 with estimated parameters and our own tyre model, not TruckSim. \
 (3) CTE is the signed lateral distance of each point from its own closest-point projection onto the reference path; RMS \
-over the run excluding the first 5 s. (4) Controller internals are engineering defaults (controller.md tags); the \
+over the run excluding the first 5 s. (4) Controller internals are engineering defaults, documented with their sources in the code; the \
 configuration hash is printed beside each row. (5) The I-5 speed profile is not published: a constant 89 km/h target \
 capped by lateral acceleration is used. (6) DLC, figure-eight, steering, lookahead, rearward amplification and compute \
 time are this project's additions, with no paper column.";
@@ -500,25 +501,29 @@ fn failures_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     writeln!(md)
 }
 
+/// One entry per road used: its data label, what is real/synthetic/placeholder, source, licence
+/// and attribution, all from the road's metadata.
 fn attribution_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
-    let mut lines: Vec<&str> = res
-        .runs
-        .iter()
-        .filter_map(|r| r.attribution.as_deref())
-        .collect();
-    lines.sort();
-    lines.dedup();
-    if !lines.is_empty() || res.runs.iter().any(|r| r.road_label.contains("synthetic")) {
-        writeln!(md, "## Data\n")?;
+    let mut roads: BTreeMap<&str, &RunResult> = BTreeMap::new();
+    for r in &res.runs {
+        roads.entry(r.road.as_str()).or_insert(r);
     }
-    for l in lines {
-        writeln!(md, "{l}\n")?;
+    if roads.is_empty() {
+        return Ok(());
     }
-    if res.runs.iter().any(|r| r.road_label.contains("synthetic")) {
-        writeln!(
-            md,
-            "Roads labelled *synthetic* are stand-ins designed by the project, not survey data.\n"
-        )?;
+    writeln!(md, "## Road data
+")?;
+    for (road, r) in roads {
+        match &r.road_provenance {
+            Some(p) => {
+                writeln!(md, "- **{road}** — {}. {}.", p.label, p.parts_line())?;
+                writeln!(md, "  Source: {}. Licence: {}.", p.source, p.licence)?;
+                if let Some(a) = &p.attribution {
+                    writeln!(md, "  *{a}*")?;
+                }
+            }
+            None => writeln!(md, "- **{road}** — {}.", crate::road::USER_ROAD_LABEL)?,
+        }
     }
-    Ok(())
+    writeln!(md)
 }

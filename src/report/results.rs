@@ -12,7 +12,7 @@ use serde_json::Value;
 use super::ReportError;
 
 /// Bump when a field changes meaning or is removed.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -27,8 +27,12 @@ pub enum Status {
 pub struct RunResult {
     pub name: String,
     pub road: String,
-    /// Road name as it must appear in tables: synthetic roads say so.
+    /// Road name as it must appear in tables: the name and its data label, e.g.
+    /// "i5_shasta_lake (real x/y (Caltrans), placeholder profile)".
     pub road_label: String,
+    /// The road's metadata (source, licence, real/synthetic/placeholder parts); `None` for a
+    /// user road that gives none.
+    pub road_provenance: Option<crate::road::ProvenanceRecord>,
     pub vehicle: String,
     /// Paper vehicle code: A = tractor, B = tractor-semitrailer.
     pub vehicle_code: String,
@@ -38,7 +42,7 @@ pub struct RunResult {
     /// SHA-256 (first 12 hex digits) of the scenario configuration as run.
     pub config_hash: String,
     pub config: Value,
-    /// Licence attribution of the road data, when it has one (ODbL for I-84).
+    /// The attribution line of the road data, when its licence asks for one.
     pub attribution: Option<String>,
     pub status: Status,
     pub failures: Vec<String>,

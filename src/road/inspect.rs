@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::{Road, RoadError};
+use super::{ProvenanceRecord, Road, RoadError};
 
 /// Headline geometry of a road, from its dense centreline nodes (0.5 m).
 ///
@@ -32,10 +32,14 @@ pub struct RoadSummary {
     pub max_abs_superelevation: f64,
     pub z_min_m: f64,
     pub z_max_m: f64,
-    /// Licence attribution that must travel with results (ODbL for I-84), if any.
+    pub lane_width_m: f64,
+    /// What results on this road are labelled with (from its metadata, never its name).
+    pub label: String,
+    /// The line every result built from this road must carry, if its licence asks for one.
     pub attribution: Option<String>,
-    /// True for stand-ins that are not survey data: label results "synthetic".
-    pub synthetic: bool,
+    /// The road's metadata: source, licence and which parts are real, synthetic or
+    /// placeholder. `null` for a user road that gives none.
+    pub provenance: Option<ProvenanceRecord>,
 }
 
 impl RoadSummary {
@@ -67,25 +71,17 @@ impl RoadSummary {
             max_abs_superelevation: fold(|n| n.superelevation.abs(), f64::max, 0.0),
             z_min_m: fold(|n| n.z_m, f64::min, f64::INFINITY),
             z_max_m: fold(|n| n.z_m, f64::max, f64::NEG_INFINITY),
-            attribution: road.provenance.attribution.clone(),
-            synthetic: road.provenance.synthetic,
+            lane_width_m: road.lane_width_m,
+            label: road.provenance.label().to_string(),
+            attribution: road.provenance.attribution().map(String::from),
+            provenance: road.provenance.record.clone(),
         }
     }
 }
 
 impl fmt::Display for RoadSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "road            {}{}",
-            self.name,
-            // Shipped stand-ins already carry "(synthetic)" in their name.
-            if self.synthetic && !self.name.contains("synthetic") {
-                " (synthetic)"
-            } else {
-                ""
-            }
-        )?;
+        writeln!(f, "road            {} ({})", self.name, self.label)?;
         writeln!(f, "length          {:.1} m", self.length_m)?;
         if self.min_radius_m.is_finite() {
             writeln!(
@@ -108,6 +104,12 @@ impl fmt::Display for RoadSummary {
             "z range         {:.2} … {:.2} m",
             self.z_min_m, self.z_max_m
         )?;
+        writeln!(f, "lane width      {:.2} m", self.lane_width_m)?;
+        if let Some(p) = &self.provenance {
+            writeln!(f, "source          {}", p.source)?;
+            writeln!(f, "licence         {}", p.licence)?;
+            writeln!(f, "data            {}", p.parts_line())?;
+        }
         if let Some(a) = &self.attribution {
             writeln!(f, "attribution     {a}")?;
         }

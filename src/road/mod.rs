@@ -8,16 +8,15 @@ pub mod inspect;
 pub mod lane_change;
 pub mod mesh;
 mod param;
+pub mod provenance;
 
 pub use centreline::{Centreline, Node, PlanPoint, Projection, RoadPoint, wrap_angle};
 pub use param::{Element, Geometry, Placement, RoadDescription};
+pub use provenance::{DataKind, Part, Parts, Provenance, ProvenanceRecord, Sidecar, USER_ROAD_LABEL};
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::Point2;
-
-/// Attribution that must travel with the I-84 files and anything made from them (roads.md §9).
-pub const ODBL_ATTRIBUTION: &str = "Road geometry © OpenStreetMap contributors, available under the Open Database License (ODbL) 1.0; simplified extract by MileCheck (milecheck/milecheck.github.io).";
 
 /// What went wrong reading or building a road, with where.
 #[derive(Debug, thiserror::Error)]
@@ -73,17 +72,6 @@ pub enum RoadError {
     Invalid(String),
 }
 
-/// Where a road came from, so reports can carry the right attribution and labels.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Provenance {
-    /// Licence attribution that must travel with results built from this road (ODbL for I-84).
-    pub attribution: Option<String>,
-    /// True for stand-ins that are not survey data (the I-5 file): label results "synthetic".
-    pub synthetic: bool,
-    /// Free text: source file, generator and its parameters.
-    pub source: String,
-}
-
 /// A road: centreline plus cross-section and provenance.
 #[derive(Debug, Clone)]
 pub struct Road {
@@ -102,10 +90,18 @@ impl Road {
     pub const DEFAULT_LANE_COUNT: usize = 2;
 
     /// Load a `.csv` (the shared roads layout, or plain `x,y[,z]` / `lat,lon[,z]`) or a `.json`
-    /// parametric description. I-84 files (stem starting `i84`) get the ODbL attribution;
-    /// the I-5 stand-in (stem containing `synthetic` or `i5_shasta`) is labelled synthetic.
+    /// parametric description. Labels and attribution come from the road's metadata
+    /// ([`provenance`]): a CSV's sidecar `<stem>.meta.json` (or a shipped road's sidecar whose
+    /// pinned SHA-256 matches the file), a JSON description's `provenance` block. Never from the
+    /// file name.
     pub fn from_file(path: &Path) -> Result<Road, RoadError> {
         let file = path.display().to_string();
+        if provenance::is_sidecar(path) {
+            return Err(RoadError::Invalid(format!(
+                "{file}: this is road metadata (a `{}` sidecar), not a road; load the road file beside it",
+                provenance::SIDECAR_SUFFIX
+            )));
+        }
         let text = std::fs::read_to_string(path).map_err(|source| RoadError::Io {
             file: file.clone(),
             source,
@@ -120,28 +116,44 @@ impl Road {
             .unwrap_or_default();
         match ext.as_str() {
             "csv" => {
+                let sidecar = provenance::for_csv(path, text.as_bytes(), &shipped_dir())?;
                 let centreline = csv::load(&file, &text)?;
-                let synthetic = stem.contains("synthetic") || stem.starts_with("i5_shasta");
-                let name = if synthetic && !stem.contains("synthetic") {
-                    format!("{stem} (synthetic)")
-                } else {
-                    stem.clone()
-                };
+                let (lane_width_m, lane_count) = sidecar.as_ref().map_or(
+                    (Self::DEFAULT_LANE_WIDTH_M, Self::DEFAULT_LANE_COUNT),
+                    |m| {
+                        (
+                            m.lane_width_m.unwrap_or(Self::DEFAULT_LANE_WIDTH_M),
+                            m.lane_count.unwrap_or(Self::DEFAULT_LANE_COUNT),
+                        )
+                    },
+                );
+                if !(lane_width_m.is_finite() && lane_width_m > 0.0) || lane_count == 0 {
+                    return Err(RoadError::Invalid(format!(
+                        "{}: `lane_width_m` must be > 0 and `lane_count` ≥ 1, got {lane_width_m} and {lane_count}",
+                        provenance::sidecar_path(path).display()
+                    )));
+                }
                 Ok(Road {
-                    name,
+                    name: stem,
                     centreline,
-                    lane_width_m: Self::DEFAULT_LANE_WIDTH_M,
-                    lane_count: Self::DEFAULT_LANE_COUNT,
+                    lane_width_m,
+                    lane_count,
                     provenance: Provenance {
-                        attribution: stem
-                            .starts_with("i84")
-                            .then(|| ODBL_ATTRIBUTION.to_string()),
-                        synthetic,
-                        source: file,
+                        file,
+                        record: sidecar.map(|m| m.provenance),
                     },
                 })
             }
-            "json" => param::load(&file, &text),
+            "json" => {
+                let own = provenance::sidecar_path(path);
+                if own.is_file() {
+                    return Err(RoadError::Invalid(format!(
+                        "{file}: a JSON road carries its metadata in its `provenance` block, but {} exists beside it; move its content into the description",
+                        own.display()
+                    )));
+                }
+                param::load(&file, &text)
+            }
             _ => Err(RoadError::Invalid(format!(
                 "{file}: unknown road file type `.{ext}` (expected .csv or .json)"
             ))),
@@ -191,7 +203,8 @@ pub fn shipped_names() -> Vec<String> {
         .filter_map(|e| {
             let p = e.path();
             let ext = p.extension()?.to_str()?;
-            (ext == "csv" || ext == "json").then(|| p.file_stem()?.to_str().map(String::from))?
+            let wanted = (ext == "csv" || ext == "json") && !provenance::is_sidecar(&p);
+            wanted.then(|| p.file_stem()?.to_str().map(String::from))?
         })
         .collect();
     names.sort();

@@ -4,7 +4,7 @@
 use serde::Deserialize;
 
 use super::lane_change::{Iso3888Gates, OffsetProfile};
-use super::{Centreline, Node, Provenance, Road, RoadError};
+use super::{Centreline, Node, Provenance, ProvenanceRecord, Road, RoadError};
 
 /// A parametric road. Unknown fields are rejected.
 #[derive(Debug, Clone, Deserialize)]
@@ -12,9 +12,13 @@ use super::{Centreline, Node, Provenance, Road, RoadError};
 pub struct RoadDescription {
     /// Name used in reports and recordings.
     pub name: String,
-    /// Free text for readers of the file; copied into the provenance.
+    /// Free text for readers of the file.
     #[serde(default)]
     pub description: String,
+    /// Where the geometry comes from and which parts are real, synthetic or placeholder.
+    /// Default none: the road is labelled a user road with provenance not given.
+    #[serde(default)]
+    pub provenance: Option<ProvenanceRecord>,
     /// Lane width, m. Default 3.6 m (12 ft, roads.md §5).
     #[serde(default = "default_lane_width_m")]
     pub lane_width_m: f64,
@@ -265,6 +269,9 @@ impl RoadDescription {
                 lemniscate(a_m, laps)?
             }
         };
+        if let Some(record) = &self.provenance {
+            record.validate(source)?;
+        }
         let centreline = place(&local, &pl, self.superelevation)?;
         Ok(Road {
             name: self.name.clone(),
@@ -272,13 +279,8 @@ impl RoadDescription {
             lane_width_m: self.lane_width_m,
             lane_count: self.lane_count,
             provenance: Provenance {
-                attribution: None,
-                synthetic: false,
-                source: if self.description.is_empty() {
-                    source.to_string()
-                } else {
-                    format!("{source}: {}", self.description)
-                },
+                file: source.to_string(),
+                record: self.provenance.clone(),
             },
         })
     }

@@ -39,9 +39,8 @@ pub fn arc_road(radius_m: f64, length_m: f64) -> Road {
         lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
         lane_count: 1,
         provenance: Provenance {
-            synthetic: true,
-            source: "tests/common/synthetic_trace.rs".into(),
-            ..Provenance::default()
+            file: "tests/common/synthetic_trace.rs".into(),
+            record: None,
         },
     }
 }

@@ -11,9 +11,8 @@ fn road(name: &str, centreline: Centreline) -> Road {
         lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
         lane_count: 1,
         provenance: Provenance {
-            attribution: None,
-            synthetic: true,
-            source: "test".into(),
+            file: "tests/support/roads.rs".into(),
+            record: None,
         },
     }
 }
