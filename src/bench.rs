@@ -118,11 +118,13 @@ fn scenario(
         initial_offset_m: 0.0,
         end_station_m: None,
         duration_s: Some(duration_s),
+        time_limit_s: None,
         physics: Default::default(),
         course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
         tags: vec!["bench".into()],
         seed: 0,
+        base_dir: crate::sim::crate_root(),
     })
 }
 

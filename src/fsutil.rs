@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 /// Write `bytes` to a temp file next to `path`, then rename over it, so an interrupted write
 /// never leaves a truncated file; the temp file is removed on failure. The error names the
-/// file that failed.
+/// target (the temporary file is an implementation detail the user never asked for).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), (PathBuf, std::io::Error)> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -25,7 +25,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), (PathBuf, std::
             f.write_all(bytes)?;
             f.sync_all()
         })
-        .map_err(|e| (tmp.clone(), e))
+        .map_err(|e| (path.to_path_buf(), e))
         .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| (path.to_path_buf(), e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);

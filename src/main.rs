@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 
 use truckbench::lut;
 use truckbench::record::RerunMode;
-use truckbench::runner::{self, RunOptions, Shard};
+use truckbench::runner::{self, RunOptions, ShardSpec};
 use truckbench::sim::Suite;
 
 #[derive(Parser)]
@@ -68,9 +68,11 @@ enum Command {
         /// Output directory (default results/<suite>/).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Run one slice I/N of the suite (combine slices with `truckbench merge`).
+        /// Run one slice I/N of the suite (combine slices with `truckbench merge`); `auto` takes
+        /// it from SLURM_ARRAY_TASK_ID/COUNT or JOB_COMPLETION_INDEX + TRUCKBENCH_SHARD_COUNT
+        /// and writes to <out>/shard-I-of-N.
         #[arg(long)]
-        shard: Option<Shard>,
+        shard: Option<ShardSpec>,
         #[command(flatten)]
         output: Output,
     },
@@ -159,14 +161,39 @@ fn jobs(j: Option<usize>) -> usize {
     j.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
-/// Ctrl-C stops the runs at their next controller tick; finished results stay on disk.
+/// Ctrl-C (SIGINT) and SIGTERM (Slurm time limits, Kubernetes eviction) stop the runs at their
+/// next controller tick; finished results stay on disk.
 fn interrupt_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
     if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed)) {
-        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
+        eprintln!("warning: Ctrl-C and SIGTERM will not stop cleanly: {e}");
     }
     flag
+}
+
+/// `road inspect --export-csv` onto the road file it reads would replace the input with its
+/// resampled copy: refused.
+fn refuse_overwriting_road(road: &str, out: &std::path::Path) -> Result<()> {
+    let Ok(out_real) = out.canonicalize() else {
+        return Ok(()); // does not exist yet: cannot be the input
+    };
+    let shipped = truckbench::road::shipped_dir();
+    let inputs = [
+        PathBuf::from(road),
+        shipped.join(format!("{road}.csv")),
+        shipped.join(format!("{road}.json")),
+    ];
+    if inputs
+        .iter()
+        .any(|p| p.canonicalize().is_ok_and(|p| p == out_real))
+    {
+        anyhow::bail!(
+            "--export-csv {} is the road file being inspected; give another output path",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 fn finish(outcome: runner::SuiteOutcome) -> ExitCode {
@@ -220,10 +247,19 @@ fn main() -> Result<ExitCode> {
             output,
         } => {
             let suite = Suite::load(&name)?;
+            let resolved = shard
+                .map(|s| s.resolve(|var| std::env::var(var).ok()))
+                .transpose()?;
+            let mut out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&suite.name));
+            if let Some(s) = resolved
+                && shard == Some(ShardSpec::Auto)
+            {
+                out_dir.push(s.dir_name());
+            }
             let opts = RunOptions {
-                out_dir: out.unwrap_or_else(|| PathBuf::from("results").join(&suite.name)),
+                out_dir,
                 jobs: jobs(output.jobs),
-                shard,
+                shard: resolved,
                 rerun: output.rerun,
                 progress: !output.no_progress,
             };
@@ -300,6 +336,9 @@ fn main() -> Result<ExitCode> {
                     export_csv,
                 },
         } => {
+            if let Some(out) = &export_csv {
+                refuse_overwriting_road(&road, out)?;
+            }
             print!(
                 "{}",
                 truckbench::road::inspect::inspect(&road, json, export_csv.as_deref())?
@@ -307,7 +346,7 @@ fn main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Merge { dirs, out } => {
-            let merged = runner::merge_dirs(&dirs, &out)?;
+            let (merged, gaps) = runner::merge_dirs(&dirs, &out)?;
             let failed = merged
                 .runs
                 .iter()
@@ -318,15 +357,24 @@ fn main() -> Result<ExitCode> {
                 merged.runs.len(),
                 out.display()
             );
+            if !gaps.missing_shards.is_empty() {
+                eprintln!(
+                    "missing shard(s): {} (no directory given holds them)",
+                    gaps.missing_shards.join(", ")
+                );
+            }
+            for (shard, count) in &gaps.incomplete {
+                eprintln!("incomplete shard {shard}: {count} scenario(s) have no result");
+            }
             if !merged.not_finished.is_empty() {
                 eprintln!(
-                    "incomplete: {} scenario(s) did not finish in their shard: {}",
+                    "incomplete: {} scenario(s) without a result: {}",
                     merged.not_finished.len(),
                     merged.not_finished.join(", ")
                 );
             }
             // Same convention as `suite`: 2 = merged, but not every scenario passed.
-            if failed > 0 || !merged.not_finished.is_empty() {
+            if failed > 0 || !merged.not_finished.is_empty() || !gaps.is_empty() {
                 Ok(ExitCode::from(2))
             } else {
                 Ok(ExitCode::SUCCESS)

@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use crate::control::ControllerConfig;
 use crate::control::speed::SpeedProfile;
 use crate::record::{RecordError, Recorder, RerunMode};
-use crate::report::results::{RunResult, Status, SuiteResults, TimingSection};
+use crate::report::results::{MergeGaps, RunResult, Status, SuiteResults, TimingSection};
 use crate::report::{self, ReportError};
 use crate::sim::{Prepared, RunOutput, Scenario, SimError, Suite};
 
@@ -27,13 +27,28 @@ pub enum RunnerError {
     Report(#[from] ReportError),
     #[error(transparent)]
     Record(#[from] RecordError),
-    #[error("--shard '{0}': expected I/N with 0 ≤ I < N, e.g. 0/4")]
+    #[error("--shard '{0}': expected I/N with 0 ≤ I < N (e.g. 0/4) or auto")]
     Shard(String),
+    #[error("--shard auto: {0}")]
+    ShardEnv(String),
     #[error("cannot create output directory {path}: {source}")]
     OutDir {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error(
+        "{path} is in use by another truckbench process writing to the same directory; wait for it or give another --out"
+    )]
+    Locked { path: PathBuf },
+    #[error("{path}: cannot lock the output directory: {source}")]
+    Lock {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("--jobs 0: need at least one worker")]
+    NoJobs,
+    #[error("suite '{0}' has no scenarios to run")]
+    EmptySuite(String),
     #[error("could not start {jobs} worker threads: {source}")]
     Threads {
         jobs: usize,
@@ -61,6 +76,77 @@ impl std::str::FromStr for Shard {
             return Err(bad());
         }
         Ok(Self { index, count })
+    }
+}
+
+/// `--shard`: a fixed slice `I/N`, or `auto` from the cluster's environment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShardSpec {
+    Fixed(Shard),
+    /// Slurm job arrays (`SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`, offset by
+    /// `SLURM_ARRAY_TASK_MIN`) or a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX`, with the
+    /// count in `TRUCKBENCH_SHARD_COUNT`).
+    Auto,
+}
+
+impl std::str::FromStr for ShardSpec {
+    type Err = RunnerError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.trim() == "auto" {
+            Ok(Self::Auto)
+        } else {
+            s.parse().map(Self::Fixed)
+        }
+    }
+}
+
+impl ShardSpec {
+    /// The slice to run; `env` reads an environment variable (a parameter so tests need not
+    /// change the process environment).
+    pub fn resolve(&self, env: impl Fn(&str) -> Option<String>) -> Result<Shard, RunnerError> {
+        if let Self::Fixed(s) = *self {
+            return Ok(s);
+        }
+        let num = |var: &str| -> Result<Option<usize>, RunnerError> {
+            env(var)
+                .map(|v| {
+                    v.trim().parse().map_err(|_| {
+                        RunnerError::ShardEnv(format!("{var}={v} is not a non-negative integer"))
+                    })
+                })
+                .transpose()
+        };
+        let (index, count, from) = if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
+                RunnerError::ShardEnv("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into())
+            })?;
+            (id.checked_sub(min), count, "SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN")
+        } else if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+            let count = num("TRUCKBENCH_SHARD_COUNT")?.ok_or_else(|| {
+                RunnerError::ShardEnv(
+                    "JOB_COMPLETION_INDEX is set; set TRUCKBENCH_SHARD_COUNT to the Job's completions".into(),
+                )
+            })?;
+            (Some(i), count, "JOB_COMPLETION_INDEX")
+        } else {
+            return Err(RunnerError::ShardEnv(
+                "neither SLURM_ARRAY_TASK_ID (Slurm job array) nor JOB_COMPLETION_INDEX (Kubernetes Indexed Job) is set".into(),
+            ));
+        };
+        match index {
+            Some(index) if index < count => Ok(Shard { index, count }),
+            _ => Err(RunnerError::ShardEnv(format!(
+                "{from} gives a shard outside 0..{count}"
+            ))),
+        }
+    }
+}
+
+impl Shard {
+    /// Directory name of this slice's output: `shard-I-of-N`.
+    pub fn dir_name(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
     }
 }
 
@@ -186,11 +272,18 @@ pub fn run_suite(
     interrupt: &AtomicBool,
 ) -> Result<SuiteOutcome, RunnerError> {
     let wall = Instant::now();
+    if opts.jobs == 0 {
+        return Err(RunnerError::NoJobs);
+    }
+    if suite.scenarios.is_empty() {
+        return Err(RunnerError::EmptySuite(suite.name.clone()));
+    }
     let out_dir = opts.out_dir.clone();
     std::fs::create_dir_all(&out_dir).map_err(|e| RunnerError::OutDir {
         path: out_dir.clone(),
         source: e,
     })?;
+    let _lock = lock_out_dir(&out_dir)?;
     let selected: Vec<&Scenario> = suite
         .scenarios
         .iter()
@@ -198,10 +291,14 @@ pub fn run_suite(
         .filter(|(k, _)| opts.shard.is_none_or(|sh| k % sh.count == sh.index))
         .map(|(_, s)| s)
         .collect();
+    // An interrupt during setup stops it before the next scenario is prepared.
     let prepared: Vec<Prepared> = selected
         .iter()
+        .take_while(|_| !interrupt.load(Ordering::Relaxed))
         .map(|s| Prepared::new(s))
         .collect::<Result<_, _>>()?;
+    let mut pending: Vec<String> = selected.iter().map(|s| s.name.clone()).collect();
+    pending.sort();
     // Recordings open before any physics runs, so an unwritable path or an unreachable viewer
     // fails early; runs that share a recording name share one recorder.
     let recordings = open_recordings(&prepared, &opts.rerun, &out_dir)?;
@@ -216,14 +313,19 @@ pub fn run_suite(
         physics_dt_s,
         shard: opts.shard.map(|s| format!("{}/{}", s.index, s.count)),
         report: suite.report.clone(),
+        scenarios: suite.scenarios.iter().map(|s| s.name.clone()).collect(),
         runs: Vec::new(),
-        not_finished: Vec::new(),
+        not_finished: pending,
         timing: TimingSection {
             machine: machine(),
             jobs: opts.jobs,
             ..Default::default()
         },
     });
+    // Written before any physics runs: a shard killed from here on reads as incomplete.
+    if let Ok(res) = results.lock() {
+        res.write(&out_dir)?;
+    }
     let multi = MultiProgress::new();
     if !opts.progress {
         multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -274,6 +376,7 @@ pub fn run_suite(
             let mut side_errors: Vec<RunnerError> = Vec::new();
             // Results first: plots and recordings are extras that must never cost the numbers.
             if let Ok(mut res) = results.lock() {
+                res.not_finished.retain(|n| n != &row.name);
                 res.runs.push(row);
                 res.runs.sort_by(|a, b| a.name.cmp(&b.name));
                 res.timing.runs.insert(
@@ -315,9 +418,9 @@ pub fn run_suite(
     });
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
     results.timing.total_wall_s = wall.elapsed().as_secs_f64();
-    let mut not_finished: Vec<String> = prepared
+    let mut not_finished: Vec<String> = selected
         .iter()
-        .map(|p| p.scenario.name.clone())
+        .map(|s| s.name.clone())
         .filter(|n| results.runs.iter().all(|r| &r.name != n))
         .collect();
     not_finished.sort();
@@ -334,6 +437,30 @@ pub fn run_suite(
         out_dir,
         interrupted: interrupt.load(Ordering::Relaxed),
     })
+}
+
+/// Name of the lock file in an output directory.
+const LOCK_FILE: &str = ".truckbench.lock";
+
+/// Hold an exclusive lock on `<out>/.truckbench.lock` for the life of the returned file, so two
+/// processes never write the same results. The OS drops the lock when the process dies, so a
+/// killed run leaves no stale lock.
+fn lock_out_dir(out_dir: &Path) -> Result<std::fs::File, RunnerError> {
+    let path = out_dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| RunnerError::Lock {
+            path: path.clone(),
+            source: e,
+        })?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(RunnerError::Locked { path: out_dir.into() }),
+        Err(std::fs::TryLockError::Error(e)) => Err(RunnerError::Lock { path, source: e }),
+    }
 }
 
 /// A recorder shared by the runs of one recording group, closed when its last run is logged.
@@ -405,7 +532,10 @@ fn record(
 
 /// Merge shard directories into `out_dir` and write the combined report; each shard's per-run
 /// plots are copied into `<out_dir>/plots/` so the merged report's links resolve.
-pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, RunnerError> {
+pub fn merge_dirs(
+    dirs: &[PathBuf],
+    out_dir: &Path,
+) -> Result<(SuiteResults, MergeGaps), RunnerError> {
     let parts = dirs
         .iter()
         .map(|d| SuiteResults::read(&d.join("results.json")))
@@ -421,7 +551,7 @@ pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, Runn
         })
         .filter(|(from, to)| from.is_file() && from != to)
         .collect();
-    let merged = SuiteResults::merge(parts)?;
+    let (merged, gaps) = SuiteResults::merge(parts)?;
     let dir = if plots.is_empty() {
         out_dir.to_path_buf()
     } else {
@@ -452,7 +582,7 @@ pub fn merge_dirs(dirs: &[PathBuf], out_dir: &Path) -> Result<SuiteResults, Runn
     );
     match errors.into_iter().next() {
         Some(e) => Err(e),
-        None => Ok(merged),
+        None => Ok((merged, gaps)),
     }
 }
 
@@ -478,7 +608,15 @@ pub fn single_run_suite(
             path: controller.into(),
             source: e,
         })?;
-        ControllerConfig::from_json(&text).map_err(SimError::from)?
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let cfg: ControllerConfig = serde_json::from_str(text).map_err(|e| SimError::Json {
+            path: controller.into(),
+            what: "controller".into(),
+            source: e,
+        })?;
+        cfg.validate()
+            .map_err(|e| SimError::Config(format!("{controller}: {e}")))?;
+        cfg
     } else {
         serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
             SimError::Config(format!(
@@ -497,13 +635,23 @@ pub fn single_run_suite(
         },
         Err(_) => {
             return Err(SimError::Config(format!(
-                "--speed '{speed}': neither a number (km/h) nor an existing CSV file"
+                "--speed '{speed}': neither a number (km/h) nor an existing CSV file{}",
+                crate::sim::relative_note(Path::new(""), speed)
             ))
             .into());
         }
     };
     speed_profile.validate().map_err(SimError::from)?;
-    let default_lut = crate::sim::resolve_path(vehicle).with_extension("lut.json");
+    if let Some(l) = lut
+        && !controller_cfg.uses_lut()
+    {
+        return Err(SimError::Config(format!(
+            "--lut {l}: controller '{}' does not use a curvature-to-steer table (a clothoid controller with \"curvature_map\": {{\"type\": \"lut\"}} does); drop --lut or give such a controller",
+            controller_cfg.kind()
+        ))
+        .into());
+    }
+    let default_lut = Path::new(vehicle).with_extension("lut.json");
     let lut = lut.map(String::from).or_else(|| {
         (controller_cfg.uses_lut() && default_lut.is_file())
             .then(|| default_lut.display().to_string())
@@ -527,11 +675,14 @@ pub fn single_run_suite(
         initial_offset_m: 0.0,
         end_station_m: None,
         duration_s: None,
+        time_limit_s: None,
         physics: Default::default(),
         course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
         tags: vec!["run".into()],
         seed: 0,
+        // Paths given on the command line are relative to the working directory.
+        base_dir: PathBuf::new(),
     };
     Ok(Suite {
         name: "run".into(),

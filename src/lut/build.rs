@@ -464,6 +464,7 @@ pub fn build_table(opts: &BuildOptions) -> Result<String, LutError> {
         points: tracking_points(&params),
         rows,
         symmetry_checks,
+        content_sha256: None,
     };
     table.save(&out)?;
     Ok(summary(

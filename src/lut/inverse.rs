@@ -331,6 +331,7 @@ mod tests {
             points,
             rows,
             symmetry_checks: vec![],
+            content_sha256: None,
         }
     }
 

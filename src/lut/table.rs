@@ -41,6 +41,11 @@ pub struct LutTable {
     pub rows: Vec<SpeedRow>,
     /// Mirror runs (negative steer) checking the odd-symmetry assumption.
     pub symmetry_checks: Vec<SymmetryCheck>,
+    /// SHA-256 (hex) of the table as JSON without this field, written by `lut build`; a file
+    /// edited afterwards is refused on load. Tables from before it carry none and are loaded
+    /// unverified (the physical checks still apply).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content_sha256: Option<String>,
 }
 
 /// A recorded tracking point.
@@ -181,8 +186,34 @@ impl LutTable {
                 found: table.format,
             });
         }
+        if let Some(stored) = &table.content_sha256
+            && *stored != table.content_hash(path)?
+        {
+            return Err(LutError::Invalid {
+                path: path.to_path_buf(),
+                what: format!(
+                    "content_sha256 does not match the table: it was edited after it was built; rebuild it with `{}`",
+                    table.command
+                ),
+            });
+        }
         table.validate(path)?;
         Ok(table)
+    }
+
+    /// SHA-256 (hex) of the table as compact JSON with `content_sha256` left out.
+    fn content_hash(&self, path: &Path) -> Result<String, LutError> {
+        let unhashed = Self {
+            content_sha256: None,
+            ..self.clone()
+        };
+        let text = serde_json::to_string(&unhashed).map_err(|e| LutError::Json {
+            path: path.to_path_buf(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        Ok(sha256_hex(text.as_bytes()))
     }
 
     /// Read a table and refuse it unless it was built from exactly this vehicle file.
@@ -241,6 +272,40 @@ impl LutTable {
                     )));
                 }
             }
+            self.check_monotone(i, row).map_err(bad)?;
+        }
+        Ok(())
+    }
+
+    /// Physical sanity of one speed row: across the clean cells (no flag: steady, inside the
+    /// friction envelope), each point's curvature is positive and rises with steer. A table
+    /// that says otherwise was edited by hand and would steer the truck the wrong way.
+    fn check_monotone(&self, i: usize, row: &SpeedRow) -> Result<(), String> {
+        for (p, point) in self.points.iter().enumerate() {
+            let mut prev: Option<(usize, f64)> = None;
+            for (j, cell) in row.cells.iter().enumerate() {
+                if !cell.flags.is_empty() {
+                    continue;
+                }
+                let Some(k) = cell.trusted_curvature(p) else {
+                    continue;
+                };
+                if !(k.is_finite() && k > 0.0) {
+                    return Err(format!(
+                        "rows[{i}].cells[{j}].points[{p}] ({}, {:.1} m/s): curvature {k} for a positive steer; a left steer turns left",
+                        point.name, row.speed_mps
+                    ));
+                }
+                if let Some((jp, kp)) = prev
+                    && k <= kp
+                {
+                    return Err(format!(
+                        "rows[{i}].cells[{j}].points[{p}] ({}, {:.1} m/s): curvature {k:.6} 1/m at steer {:.4} rad is not above {kp:.6} 1/m at the smaller steer of cells[{jp}]; clean steady-state curvature rises with steer",
+                        point.name, row.speed_mps, cell.steer_rad
+                    ));
+                }
+                prev = Some((j, k));
+            }
         }
         Ok(())
     }
@@ -252,7 +317,11 @@ impl LutTable {
 
     /// Write as pretty JSON via a temp file in the same directory and a rename: no partial file on error.
     pub fn save(&self, path: &Path) -> Result<(), LutError> {
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| LutError::Json {
+        let hashed = Self {
+            content_sha256: Some(self.content_hash(path)?),
+            ..self.clone()
+        };
+        let mut text = serde_json::to_string_pretty(&hashed).map_err(|e| LutError::Json {
             path: path.to_path_buf(),
             line: e.line(),
             column: e.column(),

@@ -306,7 +306,9 @@ pub fn failure_reasons(trace: &Trace, metrics: Option<&ScenarioMetrics>) -> Vec<
         .filter(|e| {
             matches!(
                 e.kind,
-                EventKind::Divergence { .. } | EventKind::ControllerFailure
+                EventKind::Divergence { .. }
+                    | EventKind::ControllerFailure
+                    | EventKind::NoProgress { .. }
             )
         })
         .map(|e| {

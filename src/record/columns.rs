@@ -441,6 +441,7 @@ fn event_text(event: &Event) -> String {
         EventKind::Divergence { body, quantity } => format!("divergence ({body} {quantity})"),
         EventKind::ControllerFailure => "controller failure".to_owned(),
         EventKind::Saturation { channel } => format!("saturation ({channel})"),
+        EventKind::NoProgress { reason } => format!("no progress ({reason})"),
     };
     format!("{what}: {}", event.message)
 }
@@ -449,7 +450,9 @@ fn event_level(kind: &EventKind) -> TextLogLevel {
     match kind {
         EventKind::LaneDeparture { .. } => TextLogLevel::WARN.into(),
         EventKind::Saturation { .. } => TextLogLevel::INFO.into(),
-        EventKind::Divergence { .. } | EventKind::ControllerFailure => TextLogLevel::ERROR.into(),
+        EventKind::Divergence { .. }
+        | EventKind::ControllerFailure
+        | EventKind::NoProgress { .. } => TextLogLevel::ERROR.into(),
     }
 }
 

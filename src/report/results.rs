@@ -66,9 +66,14 @@ pub struct SuiteResults {
     /// Which slice of the suite this file holds, `I/N`; `None` for a whole or merged suite.
     pub shard: Option<String>,
     pub report: crate::sim::ReportSpec,
+    /// Every scenario of the suite (all shards), in suite order, so a merge can tell which
+    /// scenarios no shard holds.
+    #[serde(default)]
+    pub scenarios: Vec<String>,
     pub runs: Vec<RunResult>,
-    /// Scenarios selected for this run that have no result (interrupted, never started, or
-    /// stopped by an error), sorted. Empty for a complete run.
+    /// Scenarios selected for this run that have no result (pending, interrupted, or stopped by
+    /// an error), sorted. Written from the first write on, so a shard killed mid-run reads as
+    /// incomplete. Empty for a complete run.
     #[serde(default)]
     pub not_finished: Vec<String>,
     pub timing: TimingSection,
@@ -102,7 +107,33 @@ impl SuiteResults {
     }
 
     /// Combine shards of one suite; a scenario present twice is an error (overlapping shards).
-    pub fn merge(parts: Vec<SuiteResults>) -> Result<Self, ReportError> {
+    /// The merged `not_finished` lists every scenario of the suite without a result; the gaps
+    /// say which shards are missing or incomplete.
+    pub fn merge(parts: Vec<SuiteResults>) -> Result<(Self, MergeGaps), ReportError> {
+        let mut gaps = MergeGaps::default();
+        let mut given_shards: Vec<(usize, usize)> = Vec::new();
+        for p in &parts {
+            if let Some((i, n)) = p.shard.as_deref().and_then(parse_shard) {
+                given_shards.push((i, n));
+            }
+            if !p.not_finished.is_empty() {
+                gaps.incomplete.push((
+                    p.shard.clone().unwrap_or_else(|| "whole suite".into()),
+                    p.not_finished.len(),
+                ));
+            }
+        }
+        if let Some(&(_, n)) = given_shards.first() {
+            if let Some(&(_, other)) = given_shards.iter().find(|(_, m)| *m != n) {
+                return Err(ReportError::Merge(format!(
+                    "shards of {n} and of {other} slices cannot merge: run every shard with the same count"
+                )));
+            }
+            gaps.missing_shards = (0..n)
+                .filter(|i| given_shards.iter().all(|(g, _)| g != i))
+                .map(|i| format!("{i}/{n}"))
+                .collect();
+        }
         let mut it = parts.into_iter();
         let Some(mut out) = it.next() else {
             return Err(ReportError::Merge("nothing to merge".into()));
@@ -113,6 +144,14 @@ impl SuiteResults {
                 return Err(ReportError::Merge(format!(
                     "results of suite '{}' cannot merge with suite '{}'",
                     p.suite, out.suite
+                )));
+            }
+            if p.scenarios != out.scenarios {
+                return Err(ReportError::Merge(format!(
+                    "shard {} of suite '{}' lists other scenarios than shard {}: the suite file changed between shards",
+                    p.shard.as_deref().unwrap_or("?"),
+                    p.suite,
+                    out.shard.as_deref().unwrap_or("?")
                 )));
             }
             out.runs.extend(p.runs);
@@ -127,13 +166,35 @@ impl SuiteResults {
                 w[0].name
             )));
         }
+        // Scenarios of shards not given have no row anywhere: they are not finished either.
+        not_finished.extend(out.scenarios.iter().cloned());
         not_finished.retain(|n| out.runs.iter().all(|r| &r.name != n));
         not_finished.sort();
         not_finished.dedup();
         out.not_finished = not_finished;
         out.shard = None;
-        Ok(out)
+        Ok((out, gaps))
     }
+}
+
+/// What a merge lacks: shards not given, and given shards that did not finish.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MergeGaps {
+    /// `I/N` of each shard no directory holds.
+    pub missing_shards: Vec<String>,
+    /// Shard (`I/N`) and how many of its scenarios have no result.
+    pub incomplete: Vec<(String, usize)>,
+}
+
+impl MergeGaps {
+    pub fn is_empty(&self) -> bool {
+        self.missing_shards.is_empty() && self.incomplete.is_empty()
+    }
+}
+
+fn parse_shard(s: &str) -> Option<(usize, usize)> {
+    let (i, n) = s.split_once('/')?;
+    Some((i.parse().ok()?, n.parse().ok()?))
 }
 
 /// Atomic write (see [`crate::fsutil::write_atomically`]) with the report error type.

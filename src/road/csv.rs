@@ -1,6 +1,13 @@
 //! CSV road loaders: the shared roads layout (roads.md §2) and plain `x,y[,z]` / `lat,lon[,z]`.
 
+use super::param::MAX_ROAD_LENGTH_M;
 use super::{Centreline, Node, RoadError};
+
+/// Most data rows a road CSV may have (a 200 km road at 0.2 m spacing); more is not a road.
+const MAX_ROWS: usize = 1_000_000;
+/// Largest distance between consecutive rows, m: beyond it the curve between them is guessed,
+/// not measured (survey and map extracts are metres to tens of metres apart).
+const MAX_ROW_SPACING_M: f64 = 1_000.0;
 
 /// A numeric CSV table with the source line of every row, so errors can say where.
 pub(crate) struct Table<'a> {
@@ -13,6 +20,8 @@ pub(crate) struct Table<'a> {
 impl<'a> Table<'a> {
     /// Parse: first non-blank line is the header; every cell must be a finite number.
     pub(crate) fn parse(file: &'a str, text: &str) -> Result<Self, RoadError> {
+        // Editors on Windows start UTF-8 files with a byte-order mark; it is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut numbered = text
             .lines()
             .enumerate()
@@ -56,6 +65,14 @@ impl<'a> Table<'a> {
                     });
                 }
                 row.push(v);
+            }
+            if rows.len() == MAX_ROWS {
+                return Err(RoadError::Parse {
+                    file: file.to_string(),
+                    line,
+                    column: header.first().cloned().unwrap_or_default(),
+                    message: format!("more than {MAX_ROWS} rows; a road file has fewer"),
+                });
             }
             rows.push(row);
             lines.push(line);
@@ -117,6 +134,31 @@ impl<'a> Table<'a> {
                 line: self.lines[i + 1],
             });
         }
+        let bad = |i: usize, message: String| RoadError::Parse {
+            file: file.clone(),
+            line: self.lines[i],
+            column: "x,y".into(),
+            message,
+        };
+        if let Some(i) = d.iter().position(|&d| d > MAX_ROW_SPACING_M) {
+            return Err(bad(
+                i + 1,
+                format!(
+                    "{:.3e} m from the previous point, more than {MAX_ROW_SPACING_M} m",
+                    d[i]
+                ),
+            ));
+        }
+        let total_m = match s {
+            Some(s) => (s[s.len() - 1] - s[0]).max(d.iter().sum()),
+            None => d.iter().sum(),
+        };
+        if total_m > MAX_ROAD_LENGTH_M {
+            return Err(bad(
+                self.lines.len() - 1,
+                format!("the road is {total_m:.3e} m long, more than {MAX_ROAD_LENGTH_M} m"),
+            ));
+        }
         let mut sorted = d.clone();
         sorted.sort_by(f64::total_cmp);
         let median_m = sorted[sorted.len() / 2];
@@ -174,7 +216,15 @@ fn load_shared(t: &Table) -> Result<Centreline, RoadError> {
             z,
             e,
         },
+        Layout::Shared,
     )
+}
+
+/// Which CSV layout a centreline came from, for the wording of errors.
+#[derive(Clone, Copy)]
+enum Layout {
+    Shared,
+    Plain,
 }
 
 /// Per-row centreline values, the shared layout's columns.
@@ -199,7 +249,7 @@ const MAX_ROW_DEVIATION_M: f64 = 0.05;
 /// `kappa`, positions integrated from it, z by cubic Hermite with slope `grade`, the rest
 /// linear. Fails naming the first row the integrated path misses by more than
 /// [`MAX_ROW_DEVIATION_M`].
-fn heading_resample(t: &Table, r: &Samples) -> Result<Centreline, RoadError> {
+fn heading_resample(t: &Table, r: &Samples, layout: Layout) -> Result<Centreline, RoadError> {
     let n = r.s.len();
     let seg = |si: f64| {
         let i = r.s.partition_point(|&v| v <= si).clamp(1, n - 1) - 1;
@@ -235,13 +285,25 @@ fn heading_resample(t: &Table, r: &Samples) -> Result<Centreline, RoadError> {
         let p = centreline.eval(r.s[i] - r.s[0]).position;
         let miss_m = (p.x - r.x[i]).hypot(p.y - r.y[i]);
         if miss_m > MAX_ROW_DEVIATION_M {
+            let (column, message) = match layout {
+                Layout::Shared => (
+                    "heading_rad",
+                    format!(
+                        "the path integrated from the headings passes {miss_m:.3} m from this row's x, y (more than {MAX_ROW_DEVIATION_M} m): headings and positions disagree"
+                    ),
+                ),
+                Layout::Plain => (
+                    "x,y",
+                    format!(
+                        "the smoothed path passes {miss_m:.3} m from this point (more than {MAX_ROW_DEVIATION_M} m): the corner here is too sharp for the plain loader, which fits curves over ±{FIT_HALF_WINDOW_M} m; round the corner with more points or use the shared layout with a heading_rad column"
+                    ),
+                ),
+            };
             return Err(RoadError::Parse {
                 file: t.file.to_string(),
                 line: t.lines[i],
-                column: "heading_rad".into(),
-                message: format!(
-                    "the path integrated from the headings passes {miss_m:.3} m from this row's x, y (more than {MAX_ROW_DEVIATION_M} m): headings and positions disagree"
-                ),
+                column: column.into(),
+                message,
             });
         }
     }
@@ -379,27 +441,61 @@ fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
         }
         r.s.push(r.s[i - 1] + d);
     }
-    heading_resample(t, &r)
+    heading_resample(t, &r, Layout::Plain)
 }
 
 /// Half width of the smoothing window of the plain loader, m: long enough to average out
 /// survey/GPS noise of a few centimetres, short against highway curves (R ≥ 100 m).
 const FIT_HALF_WINDOW_M: f64 = 15.0;
 
+/// At most this many samples each side enter a fit, so a very dense file costs linear time.
+const MAX_FIT_NEIGHBOURS: usize = 200;
+
 /// Value, first and second derivative at `s[i]` of a least-squares cubic through the
 /// samples within ±[`FIT_HALF_WINDOW_M`] (widened to at least 3 neighbours each side where
-/// the data allow, so sparse points still fit).
+/// the data allow, so sparse points still fit; at most [`MAX_FIT_NEIGHBOURS`]).
+///
+/// Near a road end the window is one-sided, and a cubic's second derivative at the edge of
+/// its window amplifies the survey rounding (a 500 m arc read 313 m at s = 0). There the
+/// second derivative comes from a quadratic over a full window's length on the open side: its
+/// constant second derivative is the mean curvature there, insensitive to the noise.
 fn local_fit(s: &[f64], v: &[f64], i: usize) -> [f64; 3] {
     let n = s.len();
     let (mut lo, mut hi) = (i, i);
-    while lo > 0 && (s[i] - s[lo - 1] <= FIT_HALF_WINDOW_M || i - lo < 3) {
+    while lo > 0
+        && i - lo < MAX_FIT_NEIGHBOURS
+        && (s[i] - s[lo - 1] <= FIT_HALF_WINDOW_M || i - lo < 3)
+    {
         lo -= 1;
     }
-    while hi + 1 < n && (s[hi + 1] - s[i] <= FIT_HALF_WINDOW_M || hi - i < 3) {
+    while hi + 1 < n
+        && hi - i < MAX_FIT_NEIGHBOURS
+        && (s[hi + 1] - s[i] <= FIT_HALF_WINDOW_M || hi - i < 3)
+    {
         hi += 1;
     }
+    let fit = poly_fit(s, v, i, lo, hi, 3);
+    let one_sided = (lo == 0 && s[i] - s[0] < FIT_HALF_WINDOW_M)
+        || (hi == n - 1 && s[n - 1] - s[i] < FIT_HALF_WINDOW_M);
+    if !one_sided {
+        return fit;
+    }
+    let full = 2.0 * FIT_HALF_WINDOW_M;
+    let (mut lo2, mut hi2) = (lo, hi);
+    while hi2 + 1 < n && hi2 - lo2 < 2 * MAX_FIT_NEIGHBOURS && s[hi2 + 1] - s[lo2] <= full {
+        hi2 += 1;
+    }
+    while lo2 > 0 && hi2 - lo2 < 2 * MAX_FIT_NEIGHBOURS && s[hi2] - s[lo2 - 1] <= full {
+        lo2 -= 1;
+    }
+    [fit[0], fit[1], poly_fit(s, v, i, lo2, hi2, 2)[2]]
+}
+
+/// Least-squares polynomial of at most `max_degree` through samples `lo..=hi`: value, first
+/// and second derivative at `s[i]`.
+fn poly_fit(s: &[f64], v: &[f64], i: usize, lo: usize, hi: usize, max_degree: usize) -> [f64; 3] {
     let scale = (s[hi] - s[lo]).max(1e-9);
-    let degree = (hi - lo).min(3);
+    let degree = (hi - lo).min(max_degree);
     let mut ata = nalgebra::DMatrix::<f64>::zeros(degree + 1, degree + 1);
     let mut atb = nalgebra::DVector::<f64>::zeros(degree + 1);
     for k in lo..=hi {

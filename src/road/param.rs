@@ -185,7 +185,15 @@ impl Element {
     }
 }
 
+/// Longest road any loader builds, m: 200 km is 400,000 nodes and tens of MB of mesh; longer
+/// descriptions are typing errors (a length of 1e12 m would abort on allocation).
+pub(crate) const MAX_ROAD_LENGTH_M: f64 = 200_000.0;
+
+/// Lap length of the Bernoulli lemniscate per metre of half extent a (786.6 m at a = 150 m).
+const LEMNISCATE_LAP_PER_A: f64 = 5.244_115;
+
 pub(crate) fn load(file: &str, text: &str) -> Result<Road, RoadError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let d: RoadDescription = serde_json::from_str(text).map_err(|e| RoadError::Json {
         file: file.to_string(),
         line: e.line(),
@@ -230,10 +238,12 @@ impl RoadDescription {
             }
         };
         let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
+            if !(v.is_finite() && v >= 0.0) {
                 Err(bad(field, format!("must be ≥ 0 and finite, got {v}")))
+            } else if v > MAX_ROAD_LENGTH_M {
+                Err(bad(field, format!("{v} m is longer than the longest road, {MAX_ROAD_LENGTH_M} m")))
+            } else {
+                Ok(())
             }
         };
         let local = match &self.geometry {
@@ -262,6 +272,15 @@ impl RoadDescription {
             &Geometry::FigureEight { a_m, laps } => {
                 positive("geometry.a_m", a_m)?;
                 positive("geometry.laps", laps)?;
+                let length_m = LEMNISCATE_LAP_PER_A * a_m * laps;
+                if length_m > MAX_ROAD_LENGTH_M {
+                    return Err(bad(
+                        "geometry.laps",
+                        format!(
+                            "{laps} laps of a = {a_m} m make {length_m:.3e} m, longer than the longest road, {MAX_ROAD_LENGTH_M} m"
+                        ),
+                    ));
+                }
                 lemniscate(a_m, laps)?
             }
         };
@@ -300,6 +319,18 @@ fn integrate_elements(elements: &[Element]) -> Result<Centreline, String> {
         if el.grade().abs() > 0.3 {
             return Err(format!("element {i}: |grade| {} exceeds 0.3", el.grade()));
         }
+    }
+    let total_m: f64 = elements.iter().map(Element::length_m).sum();
+    if total_m > MAX_ROAD_LENGTH_M {
+        let longest = elements
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.length_m().total_cmp(&b.1.length_m()))
+            .map_or(0, |(i, _)| i);
+        return Err(format!(
+            "elements add up to {total_m:.3e} m, longer than the longest road, {MAX_ROAD_LENGTH_M} m (longest: element {longest}, {:.3e} m)",
+            elements[longest].length_m()
+        ));
     }
     // Element start stations, headings and heights.
     let mut s0 = vec![0.0];

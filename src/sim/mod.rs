@@ -8,8 +8,10 @@ mod trace;
 use std::path::PathBuf;
 
 pub use run::{CONTROL_DT_S, Prepared, RunOutput, body_boxes, load_road, run, run_with_progress};
+pub(crate) use run::relative_note;
 pub use scenario::{
-    DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, resolve_path, suites_dir,
+    DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, crate_root,
+    resolve_path, suites_dir,
 };
 pub use trace::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample};
 

@@ -1,13 +1,14 @@
 //! The closed loop of one scenario: physics every tick, controllers every 10 ms, one trace
 //! sample per controller tick.
 
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use nalgebra::{Point2, Point3};
 
-use super::scenario::{Scenario, resolve_path};
+use super::scenario::Scenario;
 use super::{BodyBoxes, Box3, Event, EventKind, Pose, SimError, Trace, TraceSample};
 use crate::control::speed::{
     LongitudinalParams, SpeedControlConfig, SpeedController, SpeedSchedule,
@@ -19,6 +20,7 @@ use crate::lut::LutMap;
 use crate::metrics::{ScenarioMetrics, Timing};
 use crate::road::mesh::{MeshOptions, RoadMesh};
 use crate::road::{Road, shipped};
+use crate::vehicle::tyre::G_MPS2;
 use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 
 /// Controller period, s: 100 Hz (paper S-01).
@@ -37,6 +39,13 @@ pub struct Prepared {
     pub params: VehicleParams,
     pub map: Option<Arc<dyn CurvatureToSteer>>,
     pub speed: SpeedSchedule,
+    /// Station of the steer axle at t = 0 (the scenario's, moved in so the vehicle stands on
+    /// the road).
+    pub start_station_m: f64,
+    /// The run passes when the tracking point reaches this station.
+    pub end_station_m: f64,
+    /// The run fails when it has not ended by this simulated time, s.
+    pub time_limit_s: f64,
 }
 
 /// A finished run.
@@ -50,14 +59,38 @@ pub struct RunOutput {
     pub interrupted: bool,
 }
 
-/// Load the road: a shipped name, or a path to a road file.
-pub fn load_road(name_or_path: &str) -> Result<Road, SimError> {
-    let path = resolve_path(name_or_path);
+/// Load the road: a path to a road file (relative to `base_dir`), or a shipped name. Anything
+/// that looks like a path (a separator or a .csv/.json ending) must be a file.
+pub fn load_road(base_dir: &Path, name_or_path: &str) -> Result<Road, SimError> {
+    let path = super::scenario::resolve_path(base_dir, name_or_path);
     if path.is_file() {
-        Ok(Road::from_file(&path)?)
-    } else {
-        Ok(shipped(name_or_path)?)
+        return Ok(Road::from_file(&path)?);
     }
+    let looks_like_path = name_or_path.contains(['/', '\\'])
+        || [".csv", ".json"]
+            .iter()
+            .any(|e| name_or_path.to_ascii_lowercase().ends_with(e));
+    if looks_like_path {
+        return Err(SimError::Config(format!(
+            "road file {} not found{}",
+            path.display(),
+            relative_note(base_dir, name_or_path)
+        )));
+    }
+    Ok(shipped(name_or_path)?)
+}
+
+/// For errors about a missing relative path: what it was relative to.
+pub(crate) fn relative_note(base_dir: &Path, p: &str) -> String {
+    if Path::new(p).is_absolute() {
+        return String::new();
+    }
+    let base = if base_dir.as_os_str().is_empty() {
+        std::env::current_dir().map_or_else(|_| "the working directory".into(), |d| format!("the working directory {}", d.display()))
+    } else {
+        base_dir.display().to_string()
+    };
+    format!(" (relative paths resolve against {base})")
 }
 
 impl Prepared {
@@ -68,14 +101,12 @@ impl Prepared {
                 scenario.name, scenario.course_filter_s
             )));
         }
-        let road = load_road(&scenario.road)?;
+        let road = load_road(&scenario.base_dir, &scenario.road)?;
         let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
-        let params = VehicleParams::from_file(&resolve_path(&scenario.vehicle))?;
+        let vehicle_path = scenario.resolve(&scenario.vehicle);
+        let params = VehicleParams::from_file(&vehicle_path)?;
         let map: Option<Arc<dyn CurvatureToSteer>> = match &scenario.lut {
-            Some(p) => Some(Arc::new(LutMap::load(
-                &resolve_path(p),
-                &resolve_path(&scenario.vehicle),
-            )?)),
+            Some(p) => Some(Arc::new(LutMap::load(&scenario.resolve(p), &vehicle_path)?)),
             None => None,
         };
         // Build once here so a bad controller config fails before any physics runs.
@@ -84,7 +115,16 @@ impl Prepared {
             .build(&control_geometry(&params), map.clone())?;
         let speed = scenario
             .speed
-            .schedule(&road, &crate::sim::scenario::crate_root())?;
+            .schedule(&road, &scenario.base_dir)?;
+        let (start_station_m, end_station_m) = run_span(scenario, &road, &params)?;
+        check_speeds(scenario, &speed, &params, start_station_m, end_station_m)?;
+        let time_limit_s = match scenario.time_limit_s {
+            Some(t) => t,
+            None => {
+                TIME_LIMIT_FACTOR * nominal_time_s(&speed, start_station_m, end_station_m)
+                    + TIME_LIMIT_MARGIN_S
+            }
+        };
         Ok(Self {
             scenario: scenario.clone(),
             road: Arc::new(road),
@@ -92,8 +132,153 @@ impl Prepared {
             params,
             map,
             speed,
+            start_station_m,
+            end_station_m,
+            time_limit_s,
         })
     }
+}
+
+/// Default time limit: this many times the speed profile's own time over the run, plus
+/// [`TIME_LIMIT_MARGIN_S`]. Generous (a run that tracks its profile ends at 1×), but bounded.
+const TIME_LIMIT_FACTOR: f64 = 3.0;
+const TIME_LIMIT_MARGIN_S: f64 = 10.0;
+/// Slowest target speed a run may ask for between its start and end stations, m/s: below it
+/// the station barely advances and the run would end on its time limit, not its station.
+const MIN_TARGET_SPEED_MPS: f64 = 1.0;
+/// Stall guard: the run fails when the tracking point advances less than
+/// [`STALL_MIN_ADVANCE_M`] in [`STALL_WINDOW_S`] of simulated time.
+const STALL_WINDOW_S: f64 = 30.0;
+const STALL_MIN_ADVANCE_M: f64 = 1.0;
+
+fn config_error(scenario: &Scenario, msg: String) -> SimError {
+    SimError::Config(format!("scenario '{}': {msg}", scenario.name))
+}
+
+/// Start and end station of a run, checked: times positive, end ahead of the start.
+fn run_span(
+    scenario: &Scenario,
+    road: &Road,
+    params: &VehicleParams,
+) -> Result<(f64, f64), SimError> {
+    let bad = |msg: String| config_error(scenario, msg);
+    for (field, v) in [
+        ("duration_s", scenario.duration_s),
+        ("time_limit_s", scenario.time_limit_s),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(bad(format!("{field} must be > 0 s and finite, got {v}")));
+        }
+    }
+    for (field, v) in [
+        ("start_station_m", scenario.start_station_m),
+        ("initial_offset_m", scenario.initial_offset_m),
+    ] {
+        if !v.is_finite() {
+            return Err(bad(format!("{field} must be finite, got {v}")));
+        }
+    }
+    if scenario.start_station_m < 0.0 {
+        return Err(bad(format!(
+            "start_station_m must be ≥ 0 m, got {}",
+            scenario.start_station_m
+        )));
+    }
+    let length_m = road.length_m();
+    let end = match scenario.end_station_m {
+        Some(e) if !(e.is_finite() && e > 0.0) => {
+            return Err(bad(format!("end_station_m must be > 0 m and finite, got {e}")));
+        }
+        Some(e) => e.min(length_m),
+        None => length_m - ROAD_END_MARGIN_M,
+    };
+    let rear_m = rear_extent_m(params) + START_MARGIN_M;
+    let start = scenario.start_station_m.max(rear_m);
+    if end <= start {
+        return Err(bad(format!(
+            "road '{}' is {length_m:.1} m long: the run would start at station {start:.1} m \
+             (start_station_m, at least the vehicle's rear extent + {START_MARGIN_M} m = \
+             {rear_m:.1} m) and end at {end:.1} m ({}); give a longer road or a later end",
+            road.name,
+            if scenario.end_station_m.is_some() {
+                "end_station_m, at most the road length".to_string()
+            } else {
+                format!("the road length − {ROAD_END_MARGIN_M} m")
+            }
+        )));
+    }
+    Ok((start, end))
+}
+
+/// Refuse a speed profile the run cannot finish (too slow between start and end) or the plant
+/// cannot drive (faster than its level-road top speed, or than the divergence limit).
+fn check_speeds(
+    scenario: &Scenario,
+    speed: &SpeedSchedule,
+    params: &VehicleParams,
+    start_m: f64,
+    end_m: f64,
+) -> Result<(), SimError> {
+    let top_mps = level_top_speed_mps(params).min(scenario.physics.divergence.max_speed_mps);
+    let mut s = start_m;
+    while s <= end_m {
+        let v = speed.target_mps(s);
+        if !(v >= MIN_TARGET_SPEED_MPS) {
+            return Err(config_error(
+                scenario,
+                format!(
+                    "target speed {:.2} km/h at station {s:.0} m: the run could not reach its end \
+                     at {end_m:.0} m (targets between start and end must be ≥ {:.1} km/h)",
+                    v * 3.6,
+                    MIN_TARGET_SPEED_MPS * 3.6
+                ),
+            ));
+        }
+        if v > top_mps {
+            return Err(config_error(
+                scenario,
+                format!(
+                    "target speed {:.1} km/h at station {s:.0} m is above what the plant can \
+                     drive: {:.1} km/h (the vehicle's level-road top speed from its power and \
+                     drag, or physics.divergence.max_speed_mps)",
+                    v * 3.6,
+                    top_mps * 3.6
+                ),
+            ));
+        }
+        s += SpeedSchedule::STEP_M;
+    }
+    Ok(())
+}
+
+/// Speed at which wheel power η·P balances rolling resistance and drag on a level road, m/s.
+fn level_top_speed_mps(p: &VehicleParams) -> f64 {
+    let t = &p.tractor;
+    let power_w = t.powertrain.efficiency * t.powertrain.max_power_w;
+    let rolling_n = t.steer_axle.tyre.rolling_resistance * p.total_mass_kg() * G_MPS2;
+    let drag = 0.5 * t.aero.air_density_kgpm3 * t.aero.cda_m2;
+    let surplus = |v: f64| power_w - (rolling_n + drag * v * v) * v;
+    let (mut lo, mut hi) = (0.0, 1000.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if surplus(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    lo
+}
+
+/// Time the speed profile itself takes from `start_m` to `end_m`, s.
+fn nominal_time_s(speed: &SpeedSchedule, start_m: f64, end_m: f64) -> f64 {
+    let step = SpeedSchedule::STEP_M;
+    let mut s = start_m;
+    let mut t = 0.0;
+    while s < end_m {
+        let ds = step.min(end_m - s);
+        t += ds / speed.target_mps(s + 0.5 * ds).max(MIN_TARGET_SPEED_MPS);
+        s += ds;
+    }
+    t
 }
 
 /// The geometry the controllers need, read off the vehicle file.
@@ -111,6 +296,8 @@ pub fn control_geometry(p: &VehicleParams) -> ControlGeometry {
 
 /// Clearance between the rear of the vehicle and the start of the road mesh at t = 0.
 const START_MARGIN_M: f64 = 5.0;
+/// Default end station: this far before the end of the road.
+const ROAD_END_MARGIN_M: f64 = 20.0;
 
 /// How far the vehicle reaches behind the steer axle, so it can start wholly on the road.
 fn rear_extent_m(p: &VehicleParams) -> f64 {
@@ -209,9 +396,7 @@ pub fn run_with_progress(
     let road = prep.road.as_ref();
     let wall = Instant::now();
 
-    let start_station = scn
-        .start_station_m
-        .max(rear_extent_m(&prep.params) + START_MARGIN_M);
+    let start_station = prep.start_station_m;
     let start = road.eval(start_station);
     let n = start.left_normal();
     let (sx, sy) = (
@@ -240,11 +425,9 @@ pub fn run_with_progress(
     let mut speed = speed_controller(&prep.params)?;
 
     let ticks_per_control = (CONTROL_DT_S / scn.physics.dt_s).round().max(1.0) as usize;
-    let end_station = scn
-        .end_station_m
-        .unwrap_or(road.length_m() - 20.0)
-        .min(road.length_m());
+    let end_station = prep.end_station_m;
     let duration = scn.duration_s.unwrap_or(f64::INFINITY);
+    let mut stall_check = (0.0, start_station);
 
     let mut samples = Vec::new();
     let mut events = Vec::new();
@@ -388,6 +571,10 @@ pub fn run_with_progress(
             if station >= end_station || time_s >= duration {
                 break;
             }
+            if let Some(e) = no_progress(prep, &mut stall_check, time_s, station) {
+                events.push(e);
+                break;
+            }
         }
         if let Err(e) = plant.step() {
             let station = samples.last().map_or(start_station, |s| s.station_m);
@@ -427,6 +614,50 @@ pub fn run_with_progress(
         failures,
         interrupted,
     })
+}
+
+/// The time limit or the stall guard, checked once per controller tick: an event when the run
+/// must stop because it is not getting to its end.
+fn no_progress(
+    prep: &Prepared,
+    checkpoint: &mut (f64, f64),
+    time_s: f64,
+    station_m: f64,
+) -> Option<Event> {
+    let event = |reason: &str, message: String| Event {
+        time_s,
+        station_m,
+        kind: EventKind::NoProgress {
+            reason: reason.into(),
+        },
+        message,
+    };
+    if time_s >= prep.time_limit_s {
+        return Some(event(
+            "time_limit",
+            format!(
+                "time limit {:.1} s reached at station {station_m:.1} m, before the end at {:.1} m \
+                 (set time_limit_s to allow longer)",
+                prep.time_limit_s, prep.end_station_m
+            ),
+        ));
+    }
+    let (t0, s0) = *checkpoint;
+    if time_s - t0 >= STALL_WINDOW_S {
+        if station_m - s0 < STALL_MIN_ADVANCE_M {
+            return Some(event(
+                "stall",
+                format!(
+                    "stalled: station advanced {:.2} m in the last {STALL_WINDOW_S} s (now \
+                     {station_m:.1} m, end {:.1} m)",
+                    station_m - s0,
+                    prep.end_station_m
+                ),
+            ));
+        }
+        *checkpoint = (time_s, station_m);
+    }
+    None
 }
 
 fn body_box(b: &crate::vehicle::params::BodyBox) -> Box3 {

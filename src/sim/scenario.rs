@@ -21,9 +21,10 @@ use crate::vehicle::PlantConfig;
 pub struct Scenario {
     /// Unique within a suite; names the output files.
     pub name: String,
-    /// A shipped road name (see `roads/`) or a path to any road file the road module reads.
+    /// A shipped road name (see `roads/`) or a path to any road file the road module reads
+    /// (relative paths: see [`Scenario::base_dir`]).
     pub road: String,
-    /// Vehicle parameter file, relative to the crate root or absolute.
+    /// Vehicle parameter file (relative paths: see [`Scenario::base_dir`]).
     pub vehicle: String,
     /// Lateral controller and its parameters (tracking point included).
     pub controller: ControllerConfig,
@@ -51,9 +52,14 @@ pub struct Scenario {
     /// Stop when the tracking point passes this station, m. Default: road length − 20 m.
     #[serde(default)]
     pub end_station_m: Option<f64>,
-    /// Stop after this much simulated time, s. Default: no limit (the station ends the run).
+    /// Stop after this much simulated time, s (> 0). Default: no limit (the station ends the run).
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// Fail the run when it has not ended by this simulated time, s (> 0), so a vehicle that
+    /// cannot reach the end station never runs forever. Default: 3× the time the speed profile
+    /// takes from the start to the end station, plus 10 s.
+    #[serde(default)]
+    pub time_limit_s: Option<f64>,
     /// Physics settings (dt 1 ms by default, vehicle-physics.md §2.3).
     #[serde(default)]
     pub physics: PlantConfig,
@@ -75,6 +81,19 @@ pub struct Scenario {
     /// Seed for anything random (nothing in the loop is random today; recorded for sweeps).
     #[serde(default)]
     pub seed: u64,
+    /// Directory that relative paths in this scenario (road, vehicle, lut, speed CSV) resolve
+    /// against: the suite file's directory (the crate root for the shipped suites, whose
+    /// `vehicles/` live there); empty = the working directory (`truckbench run`). Not part of
+    /// the configuration as run, so results do not depend on where the files sit.
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+impl Scenario {
+    /// A path named in this scenario, resolved against [`Scenario::base_dir`].
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        resolve_path(&self.base_dir, p)
+    }
 }
 
 /// See [`Scenario::course_filter_s`].
@@ -147,19 +166,19 @@ pub fn suites_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/suites")
 }
 
-/// The crate root: relative paths in scenario files resolve against it.
+/// The crate root: relative paths in the shipped suites resolve against it.
 pub fn crate_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Resolve a path given in a scenario (relative paths are relative to the crate root, so suites
-/// run from any working directory).
-pub fn resolve_path(p: &str) -> PathBuf {
+/// `p` as is when absolute, else joined to `base` (no fallback elsewhere: a typo is an error,
+/// never a file of the same name found somewhere else).
+pub fn resolve_path(base: &Path, p: &str) -> PathBuf {
     let path = Path::new(p);
-    if path.is_absolute() || path.exists() {
+    if path.is_absolute() {
         path.to_path_buf()
     } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+        base.join(path)
     }
 }
 
@@ -194,11 +213,18 @@ impl Suite {
             path: path.clone(),
             source: e,
         })?;
-        Self::parse(&text, &path)
+        let base = if path.starts_with(suites_dir()) {
+            crate_root()
+        } else {
+            path.parent().map(Path::to_path_buf).unwrap_or_default()
+        };
+        Self::parse(&text, &path, &base)
     }
 
-    /// Parse suite text; `origin` names the file in errors.
-    pub fn parse(text: &str, origin: &Path) -> Result<Self, SimError> {
+    /// Parse suite text; `origin` names the file in errors, relative paths in it resolve
+    /// against `base_dir`.
+    pub fn parse(text: &str, origin: &Path, base_dir: &Path) -> Result<Self, SimError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let file: SuiteFile = serde_json::from_str(text).map_err(|e| SimError::Json {
             path: origin.to_path_buf(),
             what: "suite".into(),
@@ -229,13 +255,33 @@ impl Suite {
                     .and_then(Value::as_str)
                     .unwrap_or("?")
                     .to_string();
-                let scn: Scenario = serde_json::from_value(v).map_err(|e| {
+                let mut scn: Scenario = serde_json::from_value(v).map_err(|e| {
                     SimError::Config(format!(
                         "{}: scenario {i} ('{label}'): {e}",
                         origin.display()
                     ))
                 })?;
+                scn.base_dir = base_dir.to_path_buf();
                 scenarios.push(scn);
+            }
+        }
+        if let Err(why) = check_file_name(&file.name) {
+            return Err(SimError::Config(format!(
+                "{}: suite name '{}' {why}",
+                origin.display(),
+                file.name
+            )));
+        }
+        for s in &scenarios {
+            for (what, name) in [("scenario name", Some(&s.name)), ("recording", s.recording.as_ref())] {
+                if let Some(name) = name
+                    && let Err(why) = check_file_name(name)
+                {
+                    return Err(SimError::Config(format!(
+                        "{}: {what} '{name}' {why}",
+                        origin.display()
+                    )));
+                }
             }
         }
         let mut seen = std::collections::HashSet::new();
@@ -255,6 +301,29 @@ impl Suite {
             report: file.report,
         })
     }
+}
+
+/// Suite, scenario and recording names become file and directory names under `--out`: one path
+/// component, no leading dot, no control characters, at most 150 bytes.
+pub fn check_file_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("is empty".into());
+    }
+    if name.len() > 150 {
+        return Err(format!("is {} bytes long (at most 150: it names files)", name.len()));
+    }
+    if name.starts_with('.') {
+        return Err("starts with '.' (it names files under --out)".into());
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| matches!(c, '/' | '\\' | ':') || c.is_control())
+    {
+        return Err(format!(
+            "contains {c:?}; names become file names under --out, so path separators and control characters are refused"
+        ));
+    }
+    Ok(())
 }
 
 /// Deep-merge `over` into `base` (objects merge key by key; anything else replaces).

@@ -66,6 +66,8 @@ pub enum EventKind {
     ControllerFailure,
     /// A saturation channel (steer angle, steer rate, LUT) became active.
     Saturation { channel: String },
+    /// The run was stopped for not reaching its end: `time_limit` or `stall`.
+    NoProgress { reason: String },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
