@@ -202,7 +202,9 @@ fn vehicle_cases(c: &mut Cases) {
     c.vehicle("vehicle_unknown_field", &good.replacen('{', "{ \"wings\": 2,", 1), &["wings"]);
     c.vehicle("vehicle_negative_mass", &good.replacen("\"mass_kg\": 7600.0", "\"mass_kg\": -1.0", 1), &["mass"]);
     c.vehicle("vehicle_zero_mass", &good.replacen("\"mass_kg\": 7600.0", "\"mass_kg\": 0.0", 1), &["mass"]);
-    c.vehicle("vehicle_huge_mass", &good.replacen("\"mass_kg\": 7600.0", "\"mass_kg\": 1e300", 1), &["above what the plant can drive"]);
+    // Accepted by the vehicle checks; refused before physics because it cannot move.
+    let huge = c.file("vehicle_huge_mass.json", &good.replacen("\"mass_kg\": 7600.0", "\"mass_kg\": 1e300", 1));
+    c.add("vehicle_huge_mass", &run(&["--vehicle", &huge]), 1, &["vehicle_huge_mass", "above what the plant can drive"]);
     c.vehicle("vehicle_zero_power", &good.replacen("\"max_power_w\": 225000.0", "\"max_power_w\": 0.0", 1), &["max_power_w"]);
     c.vehicle("vehicle_efficiency", &good.replacen("\"efficiency\": 0.9", "\"efficiency\": 1.5", 1), &["efficiency"]);
     c.vehicle("vehicle_negative_cda", &good.replacen("\"cda_m2\": 6.0", "\"cda_m2\": -6.0", 1), &["cda_m2"]);
