@@ -104,7 +104,9 @@ fn results_do_not_depend_on_the_number_of_jobs() {
         o.procedure = procedure.clone();
         build_table(&o).unwrap();
         let mut t = truckbench::lut::LutTable::load_for_vehicle(&out, &vehicle()).unwrap();
+        // The command names the output file, and the content hash covers the command.
         t.command.clear();
+        t.content_sha256 = None;
         tables.push(t);
     }
     assert_eq!(tables[0], tables[1]);

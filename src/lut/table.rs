@@ -18,6 +18,11 @@ pub const FORMAT: &str = "truckbench-lut/1";
 pub struct LutTable {
     /// Always [`FORMAT`].
     pub format: String,
+    /// SHA-256 (hex) of the file's bytes without this line, written by `lut build`; a file
+    /// edited afterwards is refused on load. Tables from before it carry none and are loaded
+    /// unverified (the physical checks still apply).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content_sha256: Option<String>,
     /// `truckbench` version that built the table.
     pub tool_version: String,
     /// Vehicle file as given to `lut build`.
@@ -41,11 +46,6 @@ pub struct LutTable {
     pub rows: Vec<SpeedRow>,
     /// Mirror runs (negative steer) checking the odd-symmetry assumption.
     pub symmetry_checks: Vec<SymmetryCheck>,
-    /// SHA-256 (hex) of the table as JSON without this field, written by `lut build`; a file
-    /// edited afterwards is refused on load. Tables from before it carry none and are loaded
-    /// unverified (the physical checks still apply).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub content_sha256: Option<String>,
 }
 
 /// A recorded tracking point.
@@ -187,7 +187,7 @@ impl LutTable {
             });
         }
         if let Some(stored) = &table.content_sha256
-            && *stored != table.content_hash(path)?
+            && *stored != sha256_hex(without_hash_line(&text).as_bytes())
         {
             return Err(LutError::Invalid {
                 path: path.to_path_buf(),
@@ -201,20 +201,7 @@ impl LutTable {
         Ok(table)
     }
 
-    /// SHA-256 (hex) of the table as compact JSON with `content_sha256` left out.
-    fn content_hash(&self, path: &Path) -> Result<String, LutError> {
-        let unhashed = Self {
-            content_sha256: None,
-            ..self.clone()
-        };
-        let text = serde_json::to_string(&unhashed).map_err(|e| LutError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
-        })?;
-        Ok(sha256_hex(text.as_bytes()))
-    }
+
 
     /// Read a table and refuse it unless it was built from exactly this vehicle file.
     pub fn load_for_vehicle(path: &Path, vehicle_file: &Path) -> Result<Self, LutError> {
@@ -317,17 +304,24 @@ impl LutTable {
 
     /// Write as pretty JSON via a temp file in the same directory and a rename: no partial file on error.
     pub fn save(&self, path: &Path) -> Result<(), LutError> {
-        let hashed = Self {
-            content_sha256: Some(self.content_hash(path)?),
-            ..self.clone()
+        let pretty = |t: &Self| {
+            serde_json::to_string_pretty(t)
+                .map(|s| s + "\n")
+                .map_err(|e| LutError::Json {
+                    path: path.to_path_buf(),
+                    line: e.line(),
+                    column: e.column(),
+                    message: e.to_string(),
+                })
         };
-        let mut text = serde_json::to_string_pretty(&hashed).map_err(|e| LutError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
+        let unhashed = pretty(&Self {
+            content_sha256: None,
+            ..self.clone()
         })?;
-        text.push('\n');
+        let text = pretty(&Self {
+            content_sha256: Some(sha256_hex(unhashed.as_bytes())),
+            ..self.clone()
+        })?;
         write_atomically(path, text.as_bytes())
     }
 }
@@ -339,6 +333,14 @@ pub fn sha256_file(path: &Path) -> Result<String, LutError> {
         source,
     })?;
     Ok(sha256_hex(&bytes))
+}
+
+/// The file text with its `content_sha256` line removed: what the hash covers (bytes, so the
+/// check does not depend on how floats parse back).
+fn without_hash_line(text: &str) -> String {
+    text.split_inclusive('\n')
+        .filter(|l| !l.starts_with("  \"content_sha256\": "))
+        .collect()
 }
 
 /// SHA-256 of bytes as lowercase hex.
