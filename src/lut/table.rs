@@ -19,6 +19,11 @@ pub const FORMAT: &str = "truckbench-lut/1";
 pub struct LutTable {
     /// Always [`FORMAT`].
     pub format: String,
+    /// SHA-256 (hex) of the file's bytes without this line, written by `lut build`; a file
+    /// edited afterwards is refused on load. Tables from before it carry none and are loaded
+    /// unverified (the physical checks still apply).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content_sha256: Option<String>,
     /// `truckbench` version that built the table.
     pub tool_version: String,
     /// Vehicle file as given to `lut build`.
@@ -182,9 +187,22 @@ impl LutTable {
                 found: table.format,
             });
         }
+        if let Some(stored) = &table.content_sha256
+            && *stored != sha256_hex(without_hash_line(&text).as_bytes())
+        {
+            return Err(LutError::Invalid {
+                path: path.to_path_buf(),
+                what: format!(
+                    "content_sha256 does not match the table: it was edited after it was built; rebuild it with `{}`",
+                    table.command
+                ),
+            });
+        }
         table.validate(path)?;
         Ok(table)
     }
+
+
 
     /// Read a table and refuse it unless it was built from exactly this vehicle file.
     pub fn load_for_vehicle(path: &Path, vehicle_file: &Path) -> Result<Self, LutError> {
@@ -242,6 +260,40 @@ impl LutTable {
                     )));
                 }
             }
+            self.check_monotone(i, row).map_err(bad)?;
+        }
+        Ok(())
+    }
+
+    /// Physical sanity of one speed row: across the clean cells (no flag: steady, inside the
+    /// friction envelope), each point's curvature is positive and rises with steer. A table
+    /// that says otherwise was edited by hand and would steer the truck the wrong way.
+    fn check_monotone(&self, i: usize, row: &SpeedRow) -> Result<(), String> {
+        for (p, point) in self.points.iter().enumerate() {
+            let mut prev: Option<(usize, f64)> = None;
+            for (j, cell) in row.cells.iter().enumerate() {
+                if !cell.flags.is_empty() {
+                    continue;
+                }
+                let Some(k) = cell.trusted_curvature(p) else {
+                    continue;
+                };
+                if !(k.is_finite() && k > 0.0) {
+                    return Err(format!(
+                        "rows[{i}].cells[{j}].points[{p}] ({}, {:.1} m/s): curvature {k} for a positive steer; a left steer turns left",
+                        point.name, row.speed_mps
+                    ));
+                }
+                if let Some((jp, kp)) = prev
+                    && k <= kp
+                {
+                    return Err(format!(
+                        "rows[{i}].cells[{j}].points[{p}] ({}, {:.1} m/s): curvature {k:.6} 1/m at steer {:.4} rad is not above {kp:.6} 1/m at the smaller steer of cells[{jp}]; clean steady-state curvature rises with steer",
+                        point.name, row.speed_mps, cell.steer_rad
+                    ));
+                }
+                prev = Some((j, k));
+            }
         }
         Ok(())
     }
@@ -253,13 +305,24 @@ impl LutTable {
 
     /// Write as pretty JSON via a temp file in the same directory and a rename: no partial file on error.
     pub fn save(&self, path: &Path) -> Result<(), LutError> {
-        let mut text = serde_json::to_string_pretty(self).map_err(|e| LutError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
+        let pretty = |t: &Self| {
+            serde_json::to_string_pretty(t)
+                .map(|s| s + "\n")
+                .map_err(|e| LutError::Json {
+                    path: path.to_path_buf(),
+                    line: e.line(),
+                    column: e.column(),
+                    message: e.to_string(),
+                })
+        };
+        let unhashed = pretty(&Self {
+            content_sha256: None,
+            ..self.clone()
         })?;
-        text.push('\n');
+        let text = pretty(&Self {
+            content_sha256: Some(sha256_hex(unhashed.as_bytes())),
+            ..self.clone()
+        })?;
         write_atomically(path, text.as_bytes())
     }
 }
@@ -271,6 +334,14 @@ pub fn sha256_file(path: &Path) -> Result<String, LutError> {
         source,
     })?;
     Ok(sha256_hex(&bytes))
+}
+
+/// The file text with its `content_sha256` line removed: what the hash covers (bytes, so the
+/// check does not depend on how floats parse back).
+fn without_hash_line(text: &str) -> String {
+    text.split_inclusive('\n')
+        .filter(|l| !l.starts_with("  \"content_sha256\": "))
+        .collect()
 }
 
 
