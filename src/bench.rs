@@ -116,6 +116,7 @@ fn scenario(
         },
         start_station_m: 0.0,
         initial_offset_m: 0.0,
+        initial_heading_offset_rad: 0.0,
         end_station_m: None,
         duration_s: Some(duration_s),
         physics: Default::default(),

@@ -525,6 +525,7 @@ pub fn single_run_suite(
         speed: speed_profile,
         start_station_m: 0.0,
         initial_offset_m: 0.0,
+        initial_heading_offset_rad: 0.0,
         end_station_m: None,
         duration_s: None,
         physics: Default::default(),

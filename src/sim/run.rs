@@ -68,6 +68,12 @@ impl Prepared {
                 scenario.name, scenario.course_filter_s
             )));
         }
+        if !(scenario.initial_heading_offset_rad.abs() < std::f64::consts::FRAC_PI_2) {
+            return Err(SimError::Config(format!(
+                "scenario '{}': initial_heading_offset_rad must be within ±π/2, got {}",
+                scenario.name, scenario.initial_heading_offset_rad
+            )));
+        }
         let road = load_road(&scenario.road)?;
         let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
         let params = VehicleParams::from_file(&resolve_path(&scenario.vehicle))?;
@@ -226,7 +232,7 @@ pub fn run_with_progress(
             x_m: sx,
             y_m: sy,
             z_m: start.surface_z_at(scn.initial_offset_m),
-            yaw_rad: start.heading_rad,
+            yaw_rad: start.heading_rad + scn.initial_heading_offset_rad,
             // On the road's grade and cross-slope, so every axle starts on the surface.
             pitch_rad: start.grade.atan(),
             roll_rad: -start.superelevation.atan(),

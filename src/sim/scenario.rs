@@ -45,9 +45,15 @@ pub struct Scenario {
     /// the whole vehicle to stand on the road (its rear extent + 5 m).
     #[serde(default)]
     pub start_station_m: f64,
-    /// Initial lateral offset of the vehicle from the centreline (+ left), m. Default 0.
+    /// Initial lateral offset of the whole combination from the centreline (+ left), m,
+    /// measured at the steer axle. Default 0.
     #[serde(default)]
     pub initial_offset_m: f64,
+    /// Initial heading of the whole combination relative to the path tangent (+ counter-
+    /// clockwise), rad; tractor and trailer start in line, rotated about the steer axle.
+    /// Default 0. Together with `initial_offset_m` it gives recovery tests a real start error.
+    #[serde(default)]
+    pub initial_heading_offset_rad: f64,
     /// Stop when the tracking point passes this station, m. Default: road length − 20 m.
     #[serde(default)]
     pub end_station_m: Option<f64>,
