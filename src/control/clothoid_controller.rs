@@ -172,12 +172,14 @@ pub struct ClothoidLimits {
     pub jerk_max_mps3: f64,
     /// a_y,max in |κ0 + c·S| ≤ a_y,max/v², 0.5 g (§9, the paper's envelope [PUB]).
     pub lat_accel_max_mps2: f64,
-    /// Anti-windup of the commanded-curvature state [ENG, issue #4]: it stays within
-    /// unwind_fraction·c_max·S of the path curvature between s_c and the lookahead point.
-    /// 0.5: a plan with |c| ≤ c_max can build and unwind again at most c_max·S/2 within its
-    /// length S; holding more, the vehicle cannot straighten before the lookahead point.
-    /// Measured (kinematic plant, 1 m offset, 25 m/s): overshoot 0.49 m without, 0.04 m with.
-    pub unwind_fraction: f64,
+    /// Correction budget [ENG]: the commanded curvature (and with it the curvature state of
+    /// the R1 recursion, its anti-windup) stays within a_corr/v² of the path curvature between
+    /// s_c and the lookahead point, so a recovery never asks for more than a_corr of lateral
+    /// acceleration on top of what the road needs. 0.3 g leaves 0.2 g of the 0.5 g envelope
+    /// for the road itself. The band used to be derived from the sharpness limit (½·c_max·S),
+    /// ≈ 0.14 g at 80 km/h with the published lookaheads: too little to stop a 1.5 m offset or
+    /// a heading error from growing.
+    pub correction_lat_accel_mps2: f64,
 }
 
 impl Default for ClothoidLimits {
@@ -185,7 +187,7 @@ impl Default for ClothoidLimits {
         Self {
             jerk_max_mps3: 5.0,
             lat_accel_max_mps2: 0.5 * 9.80665,
-            unwind_fraction: 0.5,
+            correction_lat_accel_mps2: 0.3 * 9.80665,
         }
     }
 }
@@ -199,10 +201,19 @@ pub struct ClothoidConfig {
     /// f_P(v, κ); kinematic by default, `lut` for the paper's empirical tables [PUB].
     pub curvature_map: CurvatureMapConfig,
     pub kappa0_source: Kappa0Source,
-    /// Preview τ_p in κ_cmd = κ0 + c·v·τ_p, 0.2 s [ENG]: §3.3 takes τ_p = T_s, or longer "when
-    /// the actuator lag is significant", and the plant's is (0.05 s delay + 0.1 s lag). Measured
-    /// on the rapier plant at 89 km/h: 0.01 s oscillates and rolls over within 40 s on I-5;
-    /// 0.1 s holds I-5 (0.029 m RMS) but not Cabbage Hill; 0.2 s holds both (0.03–0.05 m RMS).
+    /// Preview τ_p in κ_cmd = κ0 + c·v·τ_p, at most 0.2 s [ENG]; each step uses
+    /// τ_p = min(preview_s, S/(3v)) for the chosen plan of length S, i.e. the plan's curvature
+    /// at most a third of the way along it.
+    ///
+    /// Why the cap: κ0 is the previous command, and the R1 solve gives (small angles)
+    /// c = 6·(y_L − κ0·S²/2)/S³, so κ_{k+1} = κ_k + c·v·τ_p has per-step gain 1 − 3·v·τ_p/S
+    /// on κ_k. A fixed 0.2 s makes that gain < −1 (a growing 50 Hz period-2 mode) whenever
+    /// S < 1.5·v·τ_p: 6.7 m at 80 km/h, 7.4 m at 89 km/h, the whole tight range; only the
+    /// rate limit bounded it. At the cap the gain is 0, the command is 2·y_L/S² whatever κ0
+    /// was, and no state is left to ring. Below the cap (low speed) the gain is in (0, 1), a
+    /// monotone first-order approach. Measured on the rapier tractor-semitrailer, 400 m circle
+    /// at 80 km/h after 12 s: command steer-rate RMS 0.215 → 0.003 rad/s, rate limit active
+    /// 8.8 s → 0 s of 40 s.
     pub preview_s: f64,
     /// Floor on the lookahead as a preview time, L ≥ v·T [ENG]; 0 s (off) keeps the published
     /// distance ranges alone. The loop's time scale is L/v, and it must stay well above the
@@ -211,6 +222,18 @@ pub struct ClothoidConfig {
     /// leave the lane; 0.8 s holds (SA RMS 0.26 m), 1.0 s holds every tracking point 0–3.5 m
     /// (SA 0.23 m) and is what `benches/suites/paper.json` uses there.
     pub min_lookahead_time_s: f64,
+    /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
+    /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
+    /// The steering actuator (0.05 s delay + 0.1 s lag) and the yaw build-up of the vehicle
+    /// make the loop lag; planning from where the vehicle will be puts the yaw rate in the
+    /// loop as damping. The arc uses the measured r/v only: predicting with the last command
+    /// would close an algebraic loop on κ_cmd with per-step gain ≈ −d/L (period-2 again for
+    /// d = v·τ > L). Measured on the rapier semitrailer at 89 km/h, straight, 1 m offset +
+    /// 0.05 rad: 0 s diverges (rolls over), 0.15 s overshoot 1.3 m, 0.25–0.35 s 0.57–0.71 m
+    /// and settles (|CTE| < 0.05 m) in 8.5–8.9 s; on the 400 m circle at 80 km/h (tight
+    /// class, 6–7 m) 0.25 s is free of rate saturation, 0.35 s rings at the rate limit
+    /// (steer-rate RMS 0.30 rad/s). Default 0.25 s.
+    pub latency_compensation_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
     pub tangential_check: TangentialCheckConfig,
@@ -232,6 +255,7 @@ impl Default for ClothoidConfig {
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
+            latency_compensation_s: 0.25,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
             tangential_check: TangentialCheckConfig::default(),
@@ -262,6 +286,15 @@ impl ClothoidConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("preview_s", self.preview_s)?;
         non_negative("min_lookahead_time_s", self.min_lookahead_time_s)?;
+        if !(0.0..=1.0).contains(&self.latency_compensation_s) {
+            return Err(invalid(
+                "latency_compensation_s",
+                format!(
+                    "must be within 0 … 1 s, got {}",
+                    self.latency_compensation_s
+                ),
+            ));
+        }
         let fb = &self.fallback_lookahead;
         positive("fallback_lookahead.min_m", fb.min_m)?;
         if !(fb.max_m.is_finite() && fb.max_m >= fb.min_m) {
@@ -318,8 +351,8 @@ impl ClothoidConfig {
             self.clothoid_limits.lat_accel_max_mps2,
         )?;
         positive(
-            "clothoid_limits.unwind_fraction",
-            self.clothoid_limits.unwind_fraction,
+            "clothoid_limits.correction_lat_accel_mps2",
+            self.clothoid_limits.correction_lat_accel_mps2,
         )
     }
 }
@@ -434,6 +467,31 @@ impl ClothoidController {
         let next = self.classifier.next_class(obs.road, s_c, class);
         let st = self.rate.step(class, next, cte_m, v, CONTROL_PERIOD_S);
         (st.lookahead_m, st.range_m)
+    }
+
+    /// The observation moved `latency_compensation_s` ahead on an arc of curvature r/v
+    /// (unchanged when off or below 2 m/s).
+    fn predicted<'a>(&self, obs: &Observation<'a>) -> Observation<'a> {
+        let v = obs.speed_mps.abs();
+        let d = v * self.cfg.latency_compensation_s;
+        if d <= 0.0 || v <= 2.0 {
+            return *obs;
+        }
+        let arc = Clothoid {
+            kappa0_1pm: obs.yaw_rate_radps / v,
+            sharpness_1pm2: 0.0,
+            length_m: d,
+        };
+        let end = arc.end_point();
+        let (s, c) = obs.heading_rad.sin_cos();
+        let turn = arc.theta(d);
+        Observation {
+            position: obs.position
+                + nalgebra::Vector2::new(c * end.x - s * end.y, s * end.x + c * end.y),
+            heading_rad: obs.heading_rad + turn,
+            body_heading_rad: obs.body_heading_rad + turn,
+            ..*obs
+        }
     }
 
     fn kappa0(&self, obs: &Observation) -> f64 {
@@ -559,6 +617,8 @@ impl LateralController for ClothoidController {
                 message: "non-finite pose or speed".into(),
             });
         }
+        let predicted = self.predicted(obs);
+        let obs = &predicted;
         let v = obs.speed_mps;
         let pr = self
             .localiser
@@ -607,9 +667,24 @@ impl LateralController for ClothoidController {
         self.internals.no_survivor = best.is_none();
         let chosen = best.or(best_any);
 
-        let sharpness = chosen.map_or(0.0, |c| c.clothoid.sharpness_1pm2);
-        let kappa_cmd =
-            (kappa0 + sharpness * v * self.cfg.preview_s).clamp(-kappa_end_max, kappa_end_max);
+        // Commanded curvature: the plan's curvature a preview distance in, at most S/3 (see
+        // `preview_s`), held within the correction budget around the path curvature ahead.
+        let kappa_reach = self
+            .map
+            .curvature_for(&self.cfg.tracking_point, v, self.cfg.limits.max_steer_rad)
+            .abs();
+        let mut kappa_cmd = kappa0;
+        if let Some(c) = chosen {
+            let preview_m = (va * self.cfg.preview_s).min(c.clothoid.length_m / 3.0);
+            kappa_cmd += c.clothoid.sharpness_1pm2 * preview_m;
+            let (lo, hi) = path_curvature_span(obs.road, s_c, c.lookahead_m);
+            let w = self.cfg.clothoid_limits.correction_lat_accel_mps2 / (va * va);
+            kappa_cmd = kappa_cmd.clamp(lo - w, hi + w);
+        }
+        let kappa_max = kappa_end_max.min(kappa_reach);
+        let kappa_cmd = kappa_cmd.clamp(-kappa_max, kappa_max);
+        // The R1 curvature state is the command itself, so it cannot wind up past the budget.
+        self.kappa_state_1pm = Some(kappa_cmd);
         let point = self.cfg.tracking_point;
         let lookup = self.map.steer_for(&point, v, kappa_cmd);
         let delta = if self.cfg.lead.enabled {
@@ -620,19 +695,6 @@ impl LateralController for ClothoidController {
         let (out, steer_sat, rate_sat) =
             self.saturation
                 .apply(delta, obs.steer_measured_rad, CONTROL_PERIOD_S);
-        // Anti-windup of the curvature-rate integrator: never hold more curvature than the angle
-        // limit gives, nor more than the sharpness bound can unwind within the plan.
-        let kappa_reach = self
-            .map
-            .curvature_for(&point, v, self.cfg.limits.max_steer_rad)
-            .abs();
-        let mut kappa_state = kappa_cmd;
-        if let Some(c) = chosen {
-            let (lo, hi) = path_curvature_span(obs.road, s_c, c.lookahead_m);
-            let w = self.cfg.clothoid_limits.unwind_fraction * sharpness_max * c.clothoid.length_m;
-            kappa_state = kappa_state.clamp(lo - w, hi + w);
-        }
-        self.kappa_state_1pm = Some(kappa_state.clamp(-kappa_reach, kappa_reach));
 
         let it = &mut self.internals;
         it.cte_m = Some(cte_m);
