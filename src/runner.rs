@@ -504,6 +504,15 @@ pub fn single_run_suite(
     };
     speed_profile.validate().map_err(SimError::from)?;
     let default_lut = crate::sim::resolve_path(vehicle).with_extension("lut.json");
+    // `--controller clothoid` is the paper's controller: it uses the vehicle's LUT when one
+    // exists (or one is given), the kinematic map otherwise.
+    let mut controller_cfg = controller_cfg;
+    if let ControllerConfig::Clothoid(c) = &mut controller_cfg
+        && !Path::new(controller).is_file()
+        && (lut.is_some() || default_lut.is_file())
+    {
+        c.curvature_map = crate::control::CurvatureMapConfig::Lut;
+    }
     let lut = lut.map(String::from).or_else(|| {
         (controller_cfg.uses_lut() && default_lut.is_file())
             .then(|| default_lut.display().to_string())
@@ -514,12 +523,20 @@ pub fn single_run_suite(
         file_stem(vehicle),
         controller_cfg.kind()
     );
+    let map = match (&controller_cfg, &lut) {
+        (ControllerConfig::Clothoid(_), Some(l)) if controller_cfg.uses_lut() => {
+            format!("LUT {l}")
+        }
+        (ControllerConfig::Clothoid(c), _) => format!("{:?} map", c.curvature_map).to_lowercase(),
+        _ => "no curvature map".into(),
+    };
+    let label = format!("{} ({map})", controller_cfg.kind());
     let scenario = Scenario {
         name,
         road: road.into(),
         vehicle: vehicle.into(),
         controller: controller_cfg,
-        label: None,
+        label: Some(label),
         recording: None,
         lut,
         speed: speed_profile,
@@ -536,7 +553,7 @@ pub fn single_run_suite(
     };
     Ok(Suite {
         name: "run".into(),
-        description: "a single scenario from `truckbench run`".into(),
+        description: format!("a single scenario from `truckbench run`; curvature map: {map}"),
         scenarios: vec![scenario],
         report: crate::sim::ReportSpec {
             run_plots: true,
