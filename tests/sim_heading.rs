@@ -41,7 +41,9 @@ fn steady_cornering_at_the_steer_axle_carries_no_sideslip_offset() {
     let filtered = steer_axle_rms_after(&figure_eight(3.0), 20.0);
     println!("SA RMS: body heading {body_only:.4} m, filtered course {filtered:.4} m");
     assert!(filtered < 0.5 * body_only, "{filtered} vs {body_only}");
-    assert!(filtered < 0.05, "{filtered}");
+    // 0.033 m with the plan from the measured pose; the 0.25 s latency compensation costs
+    // accuracy here (0.062 m) while it stops the divergence at 80–89 km/h.
+    assert!(filtered < 0.07, "{filtered}");
 }
 
 #[test]

@@ -470,11 +470,12 @@ impl ClothoidController {
     }
 
     /// The observation moved `latency_compensation_s` ahead on an arc of curvature r/v
-    /// (unchanged when off or below 2 m/s).
+    /// (unchanged when off, below 2 m/s, or on the first step: that one localises globally,
+    /// and from a predicted point it can land on the second lap of the figure-eight).
     fn predicted<'a>(&self, obs: &Observation<'a>) -> Observation<'a> {
         let v = obs.speed_mps.abs();
         let d = v * self.cfg.latency_compensation_s;
-        if d <= 0.0 || v <= 2.0 {
+        if d <= 0.0 || v <= 2.0 || self.kappa_state_1pm.is_none() {
             return *obs;
         }
         let arc = Clothoid {
