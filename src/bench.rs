@@ -121,6 +121,7 @@ fn scenario(
         physics: Default::default(),
         course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
+        disturbances: Default::default(),
         tags: vec!["bench".into()],
         seed: 0,
     })

@@ -264,10 +264,10 @@ pub fn run_suite(
                 bar.abandon_with_message("interrupted");
                 return;
             }
-            bar.finish_with_message(if out.failures.is_empty() {
-                "passed"
-            } else {
-                "FAILED"
+            // A failed run says why: its first failure (e.g. the first lane departure).
+            bar.finish_with_message(match out.failures.first() {
+                None => "passed".to_string(),
+                Some(first) => format!("FAILED: {first}"),
             });
             let row = run_result(prep, &out);
             let footer = footer_for(prep);
@@ -530,6 +530,7 @@ pub fn single_run_suite(
         physics: Default::default(),
         course_filter_s: crate::sim::DEFAULT_COURSE_FILTER_S,
         metrics: Default::default(),
+        disturbances: Default::default(),
         tags: vec!["run".into()],
         seed: 0,
     };

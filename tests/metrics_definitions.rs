@@ -49,31 +49,69 @@ fn settling_window_is_excluded_from_statistics() {
     assert_eq!(m.window_s[0], 5.0);
 }
 
+/// Tractor corners at ±1.25 m around `offset(t)`, trailer corners at ±1.275 m around 0.
+fn corners_at(offset_m: f64) -> Vec<[f64; 4]> {
+    let (t, r) = (1.25, 1.275);
+    vec![
+        [offset_m + t, offset_m - t, offset_m + t, offset_m - t],
+        [r, -r, r, -r],
+    ]
+}
+
 #[test]
-fn step_lane_departure_is_reported_with_time_and_station() {
+fn body_corner_crossing_the_edge_is_a_departure_with_unit_corner_time_and_station() {
+    // The tractor moves 0.6 m left at 12.34 s: its left corners reach 1.85 m, beyond 1.8 m.
     let tr = trace(2000, 0.01, |t| TraceSample {
         time_s: t,
         station_m: 20.0 * t,
-        cte_trailer_axle_m: Some(if t >= 12.34 { 1.85 } else { 0.2 }),
+        body_corners_lateral_m: corners_at(if t >= 12.34 { 0.6 } else { 0.0 }),
         ..Default::default()
     });
     let d = lane_departures(&tr, 3.6);
-    assert_eq!(d.len(), 1);
-    assert_eq!(d[0].point, "trailer_axle");
+    let points: Vec<&str> = d.iter().map(|d| d.point.as_str()).collect();
+    assert_eq!(points, ["tractor.front_left", "tractor.rear_left"]);
     assert!((d[0].time_s - 12.34).abs() < 0.011);
     assert!((d[0].station_m - 20.0 * d[0].time_s).abs() < 1e-9);
+    assert!((d[0].lateral_m - 1.85).abs() < 1e-12);
     let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
     assert_eq!(m.lane_departures, d);
+    assert_eq!(m.lane.departures, 2);
+    let tractor = m.lane.units["tractor"];
+    assert!((tractor.max_beyond_edge_m - 0.05).abs() < 1e-12);
+    assert!((tractor.min_margin_m + 0.05).abs() < 1e-12);
+    // 19.99 s − 12.34 s outside, to a sample.
+    assert!((tractor.time_outside_s - 7.66).abs() < 0.011, "{}", tractor.time_outside_s);
+    assert!((m.lane.time_outside_s - tractor.time_outside_s).abs() < 1e-12);
+    let trailer = m.lane.units["trailer"];
+    assert_eq!(trailer.time_outside_s, 0.0);
+    assert_eq!(trailer.max_beyond_edge_m, 0.0);
+    assert!((trailer.min_margin_m - 0.525).abs() < 1e-12);
+}
+
+#[test]
+fn every_return_beyond_the_edge_is_a_new_departure() {
+    // Left corners out for 1 s, back in, out again.
+    let tr = trace(1000, 0.01, |t| TraceSample {
+        time_s: t,
+        body_corners_lateral_m: corners_at(if (2.0..3.0).contains(&t) || t >= 6.0 { 0.6 } else { 0.0 }),
+        ..Default::default()
+    });
+    let d = lane_departures(&tr, 3.6);
+    assert_eq!(d.len(), 4, "{d:?}");
+    assert!((d[2].time_s - 6.0).abs() < 0.011);
 }
 
 #[test]
 fn staying_inside_the_lane_reports_no_departure() {
     let tr = trace(1000, 0.01, |t| TraceSample {
         time_s: t,
-        cte_steer_axle_m: 1.79 * (t).sin(),
+        body_corners_lateral_m: corners_at(0.54 * t.sin()),
         ..Default::default()
     });
     assert!(lane_departures(&tr, 3.6).is_empty());
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    assert!(m.lane.units["tractor"].min_margin_m > 0.0);
+    assert_eq!(m.lane.time_outside_s, 0.0);
 }
 
 #[test]

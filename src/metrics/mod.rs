@@ -6,12 +6,17 @@
 //! Timing quantities (controller compute time, real-time factor) are kept in [`Timing`], apart
 //! from the deterministic metrics, so results files can be compared byte for byte.
 
+mod lane;
+
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use crate::control::SegmentClass;
+use crate::road::Road;
 use crate::sim::{EventKind, Trace, TraceSample};
+
+pub use lane::{Departure, LaneMetrics, UnitLane, lane_departures, lane_metrics};
 
 const G_MPS2: f64 = 9.81;
 
@@ -22,24 +27,35 @@ pub struct MetricsConfig {
     /// Start-up transient excluded from statistics, s. Default 5 s (published-results.md §5.3).
     #[serde(default = "default_settle_s")]
     pub settle_s: f64,
-    /// Lane width for departure events, m. Default 3.6 m (roads.md §5).
-    #[serde(default = "default_lane_width_m")]
-    pub lane_width_m: f64,
+    /// Lane width for departure events, m (lane centred on the reference path). Default: the
+    /// road's lane width (its metadata; 3.6 m, 12 ft, when it has none).
+    #[serde(default)]
+    pub lane_width_m: Option<f64>,
 }
 
 fn default_settle_s() -> f64 {
     5.0
 }
-fn default_lane_width_m() -> f64 {
-    3.6
-}
-
 impl Default for MetricsConfig {
     fn default() -> Self {
         Self {
             settle_s: default_settle_s(),
-            lane_width_m: default_lane_width_m(),
+            lane_width_m: None,
         }
+    }
+}
+
+impl MetricsConfig {
+    /// This config with an unset lane width taken from the road.
+    pub fn with_road_lane(&self, road: &Road) -> Self {
+        Self {
+            lane_width_m: Some(self.lane_width_m.unwrap_or(road.lane_width_m)),
+            ..*self
+        }
+    }
+
+    fn lane_width(&self) -> f64 {
+        self.lane_width_m.unwrap_or(Road::DEFAULT_LANE_WIDTH_M)
     }
 }
 
@@ -91,15 +107,6 @@ pub struct CteMetrics {
     pub trailer_axle: Option<Stats>,
 }
 
-/// A lane departure or another event that fails the scenario.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Departure {
-    pub point: String,
-    pub time_s: f64,
-    pub station_m: f64,
-    pub cte_m: f64,
-}
-
 /// Every deterministic metric of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScenarioMetrics {
@@ -126,7 +133,9 @@ pub struct ScenarioMetrics {
     /// Steps where no clothoid candidate survived the checks.
     pub no_survivor_steps: usize,
     pub lut_saturated_steps: usize,
+    /// Body corners crossing the lane edge, whole run.
     pub lane_departures: Vec<Departure>,
+    pub lane: LaneMetrics,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -173,34 +182,6 @@ impl Timing {
             controller_p99_us: percentile_sorted(&us, 0.99),
         }
     }
-}
-
-/// Named points checked for lane departure, with their CTE accessor.
-type PointCte = (&'static str, fn(&TraceSample) -> Option<f64>);
-const DEPARTURE_POINTS: [PointCte; 4] = [
-    ("steer_axle", |s| Some(s.cte_steer_axle_m)),
-    ("drive_axle", |s| Some(s.cte_drive_axle_m)),
-    ("hitch", |s| s.cte_hitch_m),
-    ("trailer_axle", |s| s.cte_trailer_axle_m),
-];
-
-/// First time each axle centre leaves its lane (|CTE| > lane width / 2). Checked over the whole
-/// run, the settling window included: leaving the lane is never averaged away.
-pub fn lane_departures(trace: &Trace, lane_width_m: f64) -> Vec<Departure> {
-    let half = 0.5 * lane_width_m;
-    DEPARTURE_POINTS
-        .iter()
-        .filter_map(|(name, cte)| {
-            trace.samples.iter().find_map(|s| {
-                cte(s).filter(|e| e.abs() > half).map(|e| Departure {
-                    point: (*name).to_string(),
-                    time_s: s.time_s,
-                    station_m: s.station_m,
-                    cte_m: e,
-                })
-            })
-        })
-        .collect()
 }
 
 impl ScenarioMetrics {
@@ -292,7 +273,8 @@ impl ScenarioMetrics {
             time_per_class_s,
             no_survivor_steps: win.iter().filter(|s| s.controller.no_survivor).count(),
             lut_saturated_steps: win.iter().filter(|s| s.controller.lut_saturated).count(),
-            lane_departures: lane_departures(trace, cfg.lane_width_m),
+            lane_departures: lane_departures(trace, cfg.lane_width()),
+            lane: lane_metrics(trace, cfg.lane_width()),
         })
     }
 }
@@ -319,8 +301,12 @@ pub fn failure_reasons(trace: &Trace, metrics: Option<&ScenarioMetrics>) -> Vec<
     if let Some(m) = metrics {
         out.extend(m.lane_departures.iter().map(|d| {
             format!(
-                "t = {:.2} s, s = {:.1} m: {} left its lane (CTE {:+.2} m)",
-                d.time_s, d.station_m, d.point, d.cte_m
+                "t = {:.2} s, s = {:.1} m: {} left its lane (lateral {:+.2} m, lane ±{:.2} m)",
+                d.time_s,
+                d.station_m,
+                d.point,
+                d.lateral_m,
+                0.5 * m.lane.lane_width_m
             )
         }));
     } else {

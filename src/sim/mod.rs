@@ -1,12 +1,15 @@
 //! The closed loop: plant at 1 kHz, controllers at 100 Hz, and the per-step trace that metrics,
 //! reports and recordings read; scenario and suite files.
 
+mod corners;
+pub mod disturbance;
 mod run;
 mod scenario;
 mod trace;
 
 use std::path::PathBuf;
 
+pub use corners::{CORNERS, UNITS};
 pub use run::{CONTROL_DT_S, Prepared, RunOutput, body_boxes, load_road, run, run_with_progress};
 pub use scenario::{
     DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, resolve_path, suites_dir,
@@ -37,4 +40,9 @@ pub enum SimError {
     },
     #[error("{0}")]
     Config(String),
+    #[error("scenario '{scenario}': {source}")]
+    Disturbance {
+        scenario: String,
+        source: disturbance::DisturbanceError,
+    },
 }

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3};
 
+use super::disturbance::Sensor;
 use super::scenario::{Scenario, resolve_path};
 use super::{BodyBoxes, Box3, Event, EventKind, Pose, SimError, Trace, TraceSample};
 use crate::control::speed::{
@@ -68,9 +69,23 @@ impl Prepared {
                 scenario.name, scenario.course_filter_s
             )));
         }
+        if let Some(w) = scenario.metrics.lane_width_m.filter(|w| !(*w > 0.0 && w.is_finite())) {
+            return Err(SimError::Config(format!(
+                "scenario '{}': metrics.lane_width_m must be > 0 m and finite, got {w}",
+                scenario.name
+            )));
+        }
         let road = load_road(&scenario.road)?;
         let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
-        let params = VehicleParams::from_file(&resolve_path(&scenario.vehicle))?;
+        scenario
+            .disturbances
+            .validate()
+            .map_err(|source| SimError::Disturbance {
+                scenario: scenario.name.clone(),
+                source,
+            })?;
+        let mut params = VehicleParams::from_file(&resolve_path(&scenario.vehicle))?;
+        scenario.disturbances.apply_to_vehicle(&mut params);
         let map: Option<Arc<dyn CurvatureToSteer>> = match &scenario.lut {
             Some(p) => Some(Arc::new(LutMap::load(
                 &resolve_path(p),
@@ -170,19 +185,19 @@ fn tracking_point(
 }
 
 /// Windowed projection of one point, keeping its own previous station.
-struct Tracker {
+pub(super) struct Tracker {
     s_prev: Option<f64>,
 }
 
 impl Tracker {
     /// Seeded with the start station: a global first search can land on an overlapping lap
     /// (the two-lap figure-eight) for points behind the steer axle.
-    fn new(start_station_m: f64) -> Self {
+    pub(super) fn new(start_station_m: f64) -> Self {
         Self {
             s_prev: Some(start_station_m),
         }
     }
-    fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
+    pub(super) fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
         let pr = road.project(
             Point2::new(p.x, p.y),
             heading_rad,
@@ -249,6 +264,8 @@ pub fn run_with_progress(
     let mut samples = Vec::new();
     let mut events = Vec::new();
     let mut trackers: [Tracker; 5] = std::array::from_fn(|_| Tracker::new(start_station));
+    let mut corners = super::corners::CornerProbe::new(&prep.params, start_station);
+    let mut sensor = Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed);
     let mut saturated = [false; 3];
     let mut interrupted = false;
     let mut tick: usize = 0;
@@ -286,7 +303,7 @@ pub fn run_with_progress(
                 .map(|a| trackers[4].cte(road, &a, trailer_yaw).1);
             let time_s = plant.time_s();
 
-            let obs = Observation {
+            let obs = sensor.observe(Observation {
                 time_s,
                 position: Point2::new(p.x, p.y),
                 heading_rad: course,
@@ -296,7 +313,7 @@ pub fn run_with_progress(
                 steer_measured_rad: state.steer_rad,
                 articulation_rad: state.articulation_rad,
                 road,
-            };
+            });
             let t0 = Instant::now();
             let steer = lateral.step(&obs);
             let compute_s = t0.elapsed().as_secs_f64();
@@ -360,6 +377,7 @@ pub fn run_with_progress(
                 cte_drive_axle_m: cte_da,
                 cte_hitch_m: cte_hitch,
                 cte_trailer_axle_m: cte_tt,
+                body_corners_lateral_m: corners.sample(road, &state),
                 heading_error_rad: heading_error,
                 steer_cmd_rad: steer_cmd,
                 steer_meas_rad: state.steer_rad,
@@ -414,7 +432,7 @@ pub fn run_with_progress(
         samples,
         events,
     };
-    let metrics = ScenarioMetrics::of(&trace, &scn.metrics);
+    let metrics = ScenarioMetrics::of(&trace, &scn.metrics.with_road_lane(road));
     let mut failures = crate::metrics::failure_reasons(&trace, metrics.as_ref());
     if interrupted {
         failures.push("interrupted before the end".into());

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::SimError;
+use super::disturbance::Disturbances;
 use crate::control::ControllerConfig;
 use crate::control::speed::SpeedProfile;
 use crate::metrics::MetricsConfig;
@@ -72,7 +73,10 @@ pub struct Scenario {
     /// Labels that place the run in report tables: `paper`, `tracking_point_study`, `ablation`, …
     #[serde(default)]
     pub tags: Vec<String>,
-    /// Seed for anything random (nothing in the loop is random today; recorded for sweeps).
+    /// Sensing and actuation disturbances (see [`Disturbances`]). Default: none, the ideal world.
+    #[serde(default)]
+    pub disturbances: Disturbances,
+    /// Seed of every random draw (sensing noise); the same seed gives the same run.
     #[serde(default)]
     pub seed: u64,
 }

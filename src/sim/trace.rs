@@ -41,6 +41,9 @@ pub struct TraceSample {
     pub cte_drive_axle_m: f64,
     pub cte_hitch_m: Option<f64>,
     pub cte_trailer_axle_m: Option<f64>,
+    /// Lateral offset (+ left) of each unit's ground-level body corners from the reference path,
+    /// units in [`super::UNITS`] order, corners in [`super::CORNERS`] order.
+    pub body_corners_lateral_m: Vec<[f64; 4]>,
     pub heading_error_rad: f64,
     pub steer_cmd_rad: f64,
     pub steer_meas_rad: f64,
@@ -58,7 +61,7 @@ pub struct TraceSample {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventKind {
-    /// A named point (axle, hitch) left its lane.
+    /// A named point (a body corner, `trailer.rear_left`) left its lane.
     LaneDeparture { point: String },
     /// The plant produced a non-finite or out-of-bounds quantity.
     Divergence { body: String, quantity: String },

@@ -1,0 +1,229 @@
+//! Disturbances of a scenario (`"disturbances"` in a scenario file): what the controller sees
+//! (sensing noise and latency) and how its command reaches the wheels (actuator variants).
+//! Every random draw comes from the scenario's `seed`, so a run is reproducible; an absent or
+//! all-zero disturbance leaves the run bit-identical to one without the field.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use super::CONTROL_DT_S;
+use crate::control::Observation;
+use crate::vehicle::VehicleParams;
+
+/// The `disturbances` field of a scenario. Each part is optional; absent = ideal.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbances {
+    /// Localisation noise and observation latency.
+    #[serde(default)]
+    pub sensing: Option<SensingDisturbance>,
+    /// Steering actuator variants replacing the vehicle file's values.
+    #[serde(default)]
+    pub actuation: Option<ActuationDisturbance>,
+}
+
+/// Localisation errors on the tracking point's observed pose, and latency of the whole
+/// observation. The metrics always read the true state.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingDisturbance {
+    /// Standard deviation of white noise on each horizontal position axis, m. Default 0.
+    /// (RTK-GNSS with map matching: 0.02–0.1 m; plain GNSS: 1–3 m.)
+    #[serde(default)]
+    pub position_noise_m: f64,
+    /// Random-walk bias on each position axis: standard deviation of its growth per √s,
+    /// m/√s. Default 0.
+    #[serde(default)]
+    pub position_bias_walk_m_per_sqrt_s: f64,
+    /// Standard deviation of white noise on the observed heading, rad. Default 0.
+    #[serde(default)]
+    pub heading_noise_rad: f64,
+    /// Random-walk bias on the observed heading, rad/√s. Default 0.
+    #[serde(default)]
+    pub heading_bias_walk_rad_per_sqrt_s: f64,
+    /// Age of the observation when the controller receives it, s: a whole number of controller
+    /// periods (10 ms). Default 0.
+    #[serde(default)]
+    pub latency_s: f64,
+}
+
+/// Steering actuator variants; each set field replaces the vehicle file's value.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuationDisturbance {
+    /// Transport delay, s (e.g. 0.24 s, a common simulator default).
+    #[serde(default)]
+    pub steer_delay_s: Option<f64>,
+    /// First-order lag time constant, s (e.g. 0.27 s with the 0.24 s delay).
+    #[serde(default)]
+    pub steer_lag_s: Option<f64>,
+    /// Road-wheel rate limit, rad/s.
+    #[serde(default)]
+    pub steer_rate_max_radps: Option<f64>,
+}
+
+/// A refused disturbance config, naming the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("disturbances.{field}: {message}")]
+pub struct DisturbanceError {
+    pub field: String,
+    pub message: String,
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), DisturbanceError> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(DisturbanceError {
+            field: field.into(),
+            message: format!("must be ≥ 0 and finite, got {v}"),
+        })
+    }
+}
+
+impl Disturbances {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), DisturbanceError> {
+        if let Some(s) = &self.sensing {
+            non_negative("sensing.position_noise_m", s.position_noise_m)?;
+            non_negative(
+                "sensing.position_bias_walk_m_per_sqrt_s",
+                s.position_bias_walk_m_per_sqrt_s,
+            )?;
+            non_negative("sensing.heading_noise_rad", s.heading_noise_rad)?;
+            non_negative(
+                "sensing.heading_bias_walk_rad_per_sqrt_s",
+                s.heading_bias_walk_rad_per_sqrt_s,
+            )?;
+            non_negative("sensing.latency_s", s.latency_s)?;
+            let periods = s.latency_s / CONTROL_DT_S;
+            if (periods - periods.round()).abs() > 1e-6 {
+                return Err(DisturbanceError {
+                    field: "sensing.latency_s".into(),
+                    message: format!(
+                        "must be a whole number of controller periods ({CONTROL_DT_S} s), got {}",
+                        s.latency_s
+                    ),
+                });
+            }
+        }
+        if let Some(a) = &self.actuation {
+            for (field, v) in [
+                ("actuation.steer_delay_s", a.steer_delay_s),
+                ("actuation.steer_lag_s", a.steer_lag_s),
+            ] {
+                if let Some(v) = v {
+                    non_negative(field, v)?;
+                }
+            }
+            if let Some(r) = a.steer_rate_max_radps
+                && !(r > 0.0 && r.is_finite())
+            {
+                return Err(DisturbanceError {
+                    field: "actuation.steer_rate_max_radps".into(),
+                    message: format!("must be > 0 and finite, got {r}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The vehicle as disturbed: actuator values replaced.
+    pub fn apply_to_vehicle(&self, params: &mut VehicleParams) {
+        if let Some(a) = &self.actuation {
+            let s = &mut params.tractor.steering;
+            s.delay_s = a.steer_delay_s.unwrap_or(s.delay_s);
+            s.lag_s = a.steer_lag_s.unwrap_or(s.lag_s);
+            s.max_rate_radps = a.steer_rate_max_radps.unwrap_or(s.max_rate_radps);
+        }
+    }
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014): small, fast, and fully determined by its seed.
+#[derive(Debug, Clone)]
+pub struct Rng {
+    state: u64,
+}
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in (0, 1].
+    fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) + 1) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box–Muller, one of the pair).
+    pub fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// What stands between the true state and the controller: noise, bias, latency.
+pub struct Sensor<'a> {
+    cfg: SensingDisturbance,
+    rng: Rng,
+    bias_xy_m: [f64; 2],
+    bias_heading_rad: f64,
+    /// Noisy observations not yet delivered, oldest first.
+    pipeline: VecDeque<Observation<'a>>,
+    delay_periods: usize,
+}
+
+impl<'a> Sensor<'a> {
+    /// `None` config: a perfect sensor (the observation passes unchanged).
+    pub fn new(cfg: Option<&SensingDisturbance>, seed: u64) -> Self {
+        let cfg = cfg.cloned().unwrap_or_default();
+        let delay_periods = (cfg.latency_s / CONTROL_DT_S).round() as usize;
+        Self {
+            cfg,
+            rng: Rng::new(seed),
+            bias_xy_m: [0.0; 2],
+            bias_heading_rad: 0.0,
+            pipeline: VecDeque::with_capacity(delay_periods + 1),
+            delay_periods,
+        }
+    }
+
+    /// The observation the controller receives this period, given the true one. Until the
+    /// pipeline has filled, the first observation is repeated (the sensor's first output).
+    pub fn observe(&mut self, truth: Observation<'a>) -> Observation<'a> {
+        let c = &self.cfg;
+        let sqrt_dt = CONTROL_DT_S.sqrt();
+        let mut noisy = truth;
+        if c.position_noise_m > 0.0 || c.position_bias_walk_m_per_sqrt_s > 0.0 {
+            for (axis, bias) in self.bias_xy_m.iter_mut().enumerate() {
+                *bias += c.position_bias_walk_m_per_sqrt_s * sqrt_dt * self.rng.normal();
+                let e = *bias + c.position_noise_m * self.rng.normal();
+                noisy.position[axis] += e;
+            }
+        }
+        if c.heading_noise_rad > 0.0 || c.heading_bias_walk_rad_per_sqrt_s > 0.0 {
+            self.bias_heading_rad +=
+                c.heading_bias_walk_rad_per_sqrt_s * sqrt_dt * self.rng.normal();
+            let e = self.bias_heading_rad + c.heading_noise_rad * self.rng.normal();
+            noisy.heading_rad += e;
+            noisy.body_heading_rad += e;
+        }
+        if self.delay_periods == 0 {
+            return noisy;
+        }
+        if self.pipeline.is_empty() {
+            self.pipeline.extend(std::iter::repeat_n(noisy, self.delay_periods));
+        }
+        self.pipeline.push_back(noisy);
+        self.pipeline.pop_front().unwrap_or(noisy)
+    }
+}
