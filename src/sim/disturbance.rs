@@ -1,15 +1,18 @@
 //! Disturbances of a scenario (`"disturbances"` in a scenario file): what the controller sees
-//! (sensing noise and latency) and how its command reaches the wheels (actuator variants).
+//! (sensing noise and latency), how its command reaches the wheels (actuator variants) and the
+//! wind on the bodies (crosswind).
 //! Every random draw comes from the scenario's `seed`, so a run is reproducible; an absent or
 //! all-zero disturbance leaves the run bit-identical to one without the field.
 
 use std::collections::VecDeque;
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::CONTROL_DT_S;
 use crate::control::Observation;
-use crate::vehicle::VehicleParams;
+use crate::vehicle::aero::UnitLoad;
+use crate::vehicle::{VehicleParams, VehicleState};
 
 /// The `disturbances` field of a scenario. Each part is optional; absent = ideal.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -21,6 +24,70 @@ pub struct Disturbances {
     /// Steering actuator variants replacing the vehicle file's values.
     #[serde(default)]
     pub actuation: Option<ActuationDisturbance>,
+    /// Steady wind plus an optional 1 − cos gust, acting on each unit's side area.
+    #[serde(default)]
+    pub crosswind: Option<CrosswindDisturbance>,
+}
+
+/// A horizontal wind, uniform in space: steady part plus an optional gust of the same direction.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrosswindDisturbance {
+    /// Steady wind speed, m/s (Beaufort 6, "strong breeze": 10.8–13.8 m/s).
+    pub speed_mps: f64,
+    /// Direction the air moves towards, rad counter-clockwise from world +x (east); π/2 blows
+    /// towards north.
+    pub towards_rad: f64,
+    #[serde(default)]
+    pub gust: Option<Gust>,
+}
+
+/// A discrete 1 − cos gust (the shape of ISO 12021's crosswind gust and of aircraft gust
+/// standards): extra speed ½·peak·(1 − cos(2π(t − start)/duration)) during the gust.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gust {
+    /// Peak extra wind speed, m/s.
+    pub peak_mps: f64,
+    /// Simulated time the gust begins, s.
+    pub start_s: f64,
+    /// Gust length, s.
+    pub duration_s: f64,
+}
+
+impl CrosswindDisturbance {
+    /// Wind speed at simulated time `t_s`, m/s.
+    pub fn speed_at(&self, t_s: f64) -> f64 {
+        let gust = self.gust.as_ref().map_or(0.0, |g| {
+            let phase = (t_s - g.start_s) / g.duration_s;
+            if (0.0..=1.0).contains(&phase) {
+                0.5 * g.peak_mps * (1.0 - (std::f64::consts::TAU * phase).cos())
+            } else {
+                0.0
+            }
+        });
+        self.speed_mps + gust
+    }
+
+    /// Side loads on (tractor, trailer) at time `t_s`.
+    pub fn loads(
+        &self,
+        params: &VehicleParams,
+        state: &VehicleState,
+        t_s: f64,
+    ) -> (Option<UnitLoad>, Option<UnitLoad>) {
+        let v = self.speed_at(t_s);
+        let wind = Vector3::new(v * self.towards_rad.cos(), v * self.towards_rad.sin(), 0.0);
+        let rho = params.tractor.aero.air_density_kgpm3;
+        let t = &params.tractor;
+        let tractor = t.aero.side.load(&t.body, rho, &state.tractor, wind);
+        let trailer = params
+            .trailer
+            .as_ref()
+            .zip(state.trailer.as_ref())
+            .map(|(p, b)| p.aero_side.load(&p.body, rho, b, wind));
+        (Some(tractor), trailer)
+    }
 }
 
 /// Localisation errors on the tracking point's observed pose, and latency of the whole
@@ -106,6 +173,25 @@ impl Disturbances {
                         s.latency_s
                     ),
                 });
+            }
+        }
+        if let Some(w) = &self.crosswind {
+            non_negative("crosswind.speed_mps", w.speed_mps)?;
+            if !w.towards_rad.is_finite() {
+                return Err(DisturbanceError {
+                    field: "crosswind.towards_rad".into(),
+                    message: format!("must be finite, got {}", w.towards_rad),
+                });
+            }
+            if let Some(g) = &w.gust {
+                non_negative("crosswind.gust.peak_mps", g.peak_mps)?;
+                non_negative("crosswind.gust.start_s", g.start_s)?;
+                if !(g.duration_s > 0.0 && g.duration_s.is_finite()) {
+                    return Err(DisturbanceError {
+                        field: "crosswind.gust.duration_s".into(),
+                        message: format!("must be > 0 and finite, got {}", g.duration_s),
+                    });
+                }
             }
         }
         if let Some(a) = &self.actuation {

@@ -339,6 +339,10 @@ pub fn run_with_progress(
                 CONTROL_DT_S,
             );
             plant.set_longitudinal(lon.drive_force_n, lon.brake_force_n);
+            if let Some(wind) = &scn.disturbances.crosswind {
+                let (tractor, trailer) = wind.loads(&prep.params, &state, time_s);
+                plant.set_external_loads(tractor, trailer);
+            }
 
             let internals = lateral.internals().clone();
             for (flag, (i, channel)) in [

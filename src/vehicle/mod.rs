@@ -3,6 +3,7 @@
 //! Design facts: `shared/design/vehicle-physics.md`.
 
 mod actuators;
+pub mod aero;
 pub mod params;
 mod plant;
 mod state;

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::VehicleError;
+use super::aero::SideAero;
 use super::tyre::{G_MPS2, TyreModel, TyreParams, load_index_max_kg};
 
 /// Principal moments of inertia about the CG, body axes (x forward, y left, z up) [kg·m²].
@@ -106,6 +107,9 @@ pub struct PowertrainParams {
 pub struct AeroParams {
     pub cda_m2: f64,
     pub air_density_kgpm3: f64,
+    /// Crosswind side force of the tractor body. Default: see [`SideAero`].
+    #[serde(default)]
+    pub side: SideAero,
 }
 
 /// The tractor unit (2 axles: steer, drive).
@@ -144,6 +148,10 @@ pub struct TrailerParams {
     pub axle_x_m: f64,
     pub body: BodyBox,
     pub axle: AxleParams,
+    /// Crosswind side force of the trailer body (air density from the tractor's `aero`).
+    /// Default: see [`SideAero`].
+    #[serde(default)]
+    pub aero_side: SideAero,
 }
 
 /// A vehicle file. Either `tractor` inline or `tractor_file` (path relative to this file) — the
@@ -256,6 +264,17 @@ impl VehicleParams {
             }
         };
         positive("tractor.mass_kg", t.mass_kg)?;
+        let sides = [("tractor.aero.side", Some(&t.aero.side)), ("trailer.aero_side", self.trailer.as_ref().map(|tr| &tr.aero_side))];
+        for (field, side) in sides {
+            if let Some(c) = side.map(|s| s.side_force_coefficient)
+                && !(c >= 0.0 && c.is_finite())
+            {
+                return Err((
+                    format!("{field}.side_force_coefficient"),
+                    format!("must be ≥ 0 and finite, got {c}"),
+                ));
+            }
+        }
         positive("tractor.wheelbase_m", t.wheelbase_m)?;
         positive("tractor.cg_height_m", t.cg_height_m)?;
         check_inertia("tractor.inertia_kgm2", &t.inertia_kgm2)?;

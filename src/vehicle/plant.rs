@@ -9,6 +9,7 @@ use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::VehicleError;
+use super::aero::UnitLoad;
 use super::actuators::{SteeringActuator, capped_drive_force_n};
 use super::params::{AxleParams, VehicleParams};
 use super::state::{BodyState, VehicleState, WheelState};
@@ -176,6 +177,8 @@ pub struct Plant {
     prev_cg_vel: [Option<Vector>; 2],
     lat_accel: [f64; 2],
     airborne_s: [f64; 2],
+    /// External loads on (tractor, trailer), held until replaced (crosswind).
+    external: [Option<UnitLoad>; 2],
 }
 
 fn to_na(v: Vector) -> Vector3<f64> {
@@ -365,6 +368,7 @@ impl Plant {
             world,
             tractor,
             tractor_com_local: body_com,
+            external: [None; 2],
             plate,
             trailer,
             wheels,
@@ -395,6 +399,12 @@ impl Plant {
         } else {
             0.0
         };
+    }
+
+    /// External loads on the tractor and the trailer (crosswind), applied every step until
+    /// replaced; `None` removes one.
+    pub fn set_external_loads(&mut self, tractor: Option<UnitLoad>, trailer: Option<UnitLoad>) {
+        self.external = [tractor, trailer];
     }
 
     pub fn time_s(&self) -> f64 {
@@ -629,6 +639,20 @@ impl Plant {
         let fwd = rb.position().rotation * Vector::X;
         let drag = 0.5 * aero.air_density_kgpm3 * aero.cda_m2 * speed * speed.abs();
         rb.add_force(-fwd * drag, false);
+        for (k, load) in self.external.iter().enumerate() {
+            let (Some(load), Some(h)) = (load, [Some(self.tractor), self.trailer][k]) else {
+                continue;
+            };
+            let pose = if k == 0 {
+                self.tractor_pose()
+            } else {
+                *self.world.bodies[h].position()
+            };
+            let p = load.point_in_unit_m;
+            let f = load.force_world_n;
+            let at = pose.transform_point(Vector::new(p.x, p.y, p.z));
+            self.world.bodies[h].add_force_at_point(Vector::new(f.x, f.y, f.z), at, false);
+        }
 
         self.world.step();
         self.time_s += dt;
