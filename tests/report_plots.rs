@@ -435,6 +435,7 @@ mod suite_figures {
                 published_comparison: true,
                 tracking_point_study: true,
                 controller_comparison: true,
+                robustness: false,
                 run_plots: false,
             },
             runs,

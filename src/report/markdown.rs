@@ -173,6 +173,9 @@ pub fn render(
         study_section(&mut md, res).map_err(w)?;
         figure_link(&mut md, figures.study.as_ref(), "Tracking-point study").map_err(w)?;
     }
+    if res.report.robustness {
+        super::robustness::section(&mut md, res).map_err(w)?;
+    }
     metrics_section(&mut md, res).map_err(w)?;
     run_plots_section(&mut md, &figures.runs).map_err(w)?;
     failures_section(&mut md, res).map_err(w)?;

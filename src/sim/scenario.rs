@@ -115,6 +115,9 @@ pub struct ReportSpec {
     /// Per-controller comparison table and bars (runs tagged `controllers`).
     #[serde(default)]
     pub controller_comparison: bool,
+    /// Robustness pass-rate and worst-case tables (runs tagged `robustness` and `kind:<kind>`).
+    #[serde(default)]
+    pub robustness: bool,
     /// Per-run plots (path, speed, lateral acceleration, CTE).
     #[serde(default = "yes")]
     pub run_plots: bool,

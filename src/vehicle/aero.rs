@@ -49,6 +49,10 @@ pub struct UnitLoad {
 }
 
 impl SideAero {
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
     /// Centre of pressure in the unit's frame: mid-height of the side area.
     pub fn centre_of_pressure(&self, body: &BodyBox) -> Vector3<f64> {
         Vector3::new(

@@ -107,8 +107,9 @@ pub struct PowertrainParams {
 pub struct AeroParams {
     pub cda_m2: f64,
     pub air_density_kgpm3: f64,
-    /// Crosswind side force of the tractor body. Default: see [`SideAero`].
-    #[serde(default)]
+    /// Crosswind side force of the tractor body. Default: see [`SideAero`]. Not serialised
+    /// when default, so existing curvature-to-steer tables keep their parameter hash.
+    #[serde(default, skip_serializing_if = "SideAero::is_default")]
     pub side: SideAero,
 }
 
@@ -149,8 +150,8 @@ pub struct TrailerParams {
     pub body: BodyBox,
     pub axle: AxleParams,
     /// Crosswind side force of the trailer body (air density from the tractor's `aero`).
-    /// Default: see [`SideAero`].
-    #[serde(default)]
+    /// Default: see [`SideAero`]; not serialised when default (as `aero.side`).
+    #[serde(default, skip_serializing_if = "SideAero::is_default")]
     pub aero_side: SideAero,
 }
 

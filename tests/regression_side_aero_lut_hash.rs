@@ -1,0 +1,17 @@
+//! Adding the crosswind block (`aero.side`, `trailer.aero_side`) to the vehicle parameters must
+//! not change the parameter hash of vehicle files that leave it at its default: the shipped
+//! curvature-to-steer tables were refused as stale when the new fields were serialised.
+
+use truckbench::lut::LutMap;
+use truckbench::sim::resolve_path;
+
+#[test]
+fn shipped_tables_still_match_their_vehicle_files() {
+    for v in ["tractor_4x2", "tractor_semitrailer"] {
+        let vehicle = resolve_path(&format!("vehicles/{v}.json"));
+        let table = resolve_path(&format!("vehicles/{v}.lut.json"));
+        if let Err(e) = LutMap::load(&table, &vehicle) {
+            panic!("{v}: {e}");
+        }
+    }
+}
