@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3};
 
+use super::disturbance::Sensor;
 use super::scenario::Scenario;
 use super::{BodyBoxes, Box3, Event, EventKind, Pose, SimError, Trace, TraceSample};
 use crate::control::speed::{
@@ -107,10 +108,24 @@ impl Prepared {
                 scenario.name, scenario.initial_heading_offset_rad
             )));
         }
+        if let Some(w) = scenario.metrics.lane_width_m.filter(|w| !(*w > 0.0 && w.is_finite())) {
+            return Err(SimError::Config(format!(
+                "scenario '{}': metrics.lane_width_m must be > 0 m and finite, got {w}",
+                scenario.name
+            )));
+        }
         let road = load_road(&scenario.base_dir, &scenario.road)?;
         let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
+        scenario
+            .disturbances
+            .validate()
+            .map_err(|source| SimError::Disturbance {
+                scenario: scenario.name.clone(),
+                source,
+            })?;
         let vehicle_path = scenario.resolve(&scenario.vehicle);
-        let params = VehicleParams::from_file(&vehicle_path)?;
+        let mut params = VehicleParams::from_file(&vehicle_path)?;
+        scenario.disturbances.apply_to_vehicle(&mut params);
         let map: Option<Arc<dyn CurvatureToSteer>> = match &scenario.lut {
             Some(p) => Some(Arc::new(LutMap::load(&scenario.resolve(p), &vehicle_path)?)),
             None => None,
@@ -363,19 +378,19 @@ fn tracking_point(
 }
 
 /// Windowed projection of one point, keeping its own previous station.
-struct Tracker {
+pub(super) struct Tracker {
     s_prev: Option<f64>,
 }
 
 impl Tracker {
     /// Seeded with the start station: a global first search can land on an overlapping lap
     /// (the two-lap figure-eight) for points behind the steer axle.
-    fn new(start_station_m: f64) -> Self {
+    pub(super) fn new(start_station_m: f64) -> Self {
         Self {
             s_prev: Some(start_station_m),
         }
     }
-    fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
+    pub(super) fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
         let pr = road.project(
             Point2::new(p.x, p.y),
             heading_rad,
@@ -438,6 +453,8 @@ pub fn run_with_progress(
     let mut samples = Vec::new();
     let mut events = Vec::new();
     let mut trackers: [Tracker; 5] = std::array::from_fn(|_| Tracker::new(start_station));
+    let mut corners = super::corners::CornerProbe::new(&prep.params, start_station);
+    let mut sensor = Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed);
     let mut saturated = [false; 3];
     let mut interrupted = false;
     let mut tick: usize = 0;
@@ -475,7 +492,7 @@ pub fn run_with_progress(
                 .map(|a| trackers[4].cte(road, &a, trailer_yaw).1);
             let time_s = plant.time_s();
 
-            let obs = Observation {
+            let obs = sensor.observe(Observation {
                 time_s,
                 position: Point2::new(p.x, p.y),
                 heading_rad: course,
@@ -485,7 +502,7 @@ pub fn run_with_progress(
                 steer_measured_rad: state.steer_rad,
                 articulation_rad: state.articulation_rad,
                 road,
-            };
+            });
             let t0 = Instant::now();
             let steer = lateral.step(&obs);
             let compute_s = t0.elapsed().as_secs_f64();
@@ -511,6 +528,10 @@ pub fn run_with_progress(
                 CONTROL_DT_S,
             );
             plant.set_longitudinal(lon.drive_force_n, lon.brake_force_n);
+            if let Some(wind) = &scn.disturbances.crosswind {
+                let (tractor, trailer) = wind.loads(&prep.params, &state, time_s);
+                plant.set_external_loads(tractor, trailer);
+            }
 
             let internals = lateral.internals().clone();
             for (flag, (i, channel)) in [
@@ -549,6 +570,7 @@ pub fn run_with_progress(
                 cte_drive_axle_m: cte_da,
                 cte_hitch_m: cte_hitch,
                 cte_trailer_axle_m: cte_tt,
+                body_corners_lateral_m: corners.sample(road, &state),
                 heading_error_rad: heading_error,
                 steer_cmd_rad: steer_cmd,
                 steer_meas_rad: state.steer_rad,
@@ -607,7 +629,7 @@ pub fn run_with_progress(
         samples,
         events,
     };
-    let metrics = ScenarioMetrics::of(&trace, &scn.metrics);
+    let metrics = ScenarioMetrics::of(&trace, &scn.metrics.with_road_lane(road));
     let mut failures = crate::metrics::failure_reasons(&trace, metrics.as_ref());
     if interrupted {
         failures.push("interrupted before the end".into());

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::SimError;
+use super::disturbance::Disturbances;
 use crate::control::ControllerConfig;
 use crate::control::speed::SpeedProfile;
 use crate::metrics::MetricsConfig;
@@ -84,7 +85,10 @@ pub struct Scenario {
     /// Labels that place the run in report tables: `paper`, `tracking_point_study`, `ablation`, …
     #[serde(default)]
     pub tags: Vec<String>,
-    /// Seed for anything random (nothing in the loop is random today; recorded for sweeps).
+    /// Sensing and actuation disturbances (see [`Disturbances`]). Default: none, the ideal world.
+    #[serde(default)]
+    pub disturbances: Disturbances,
+    /// Seed of every random draw (sensing noise); the same seed gives the same run.
     #[serde(default)]
     pub seed: u64,
     /// Directory that relative paths in this scenario (road, vehicle, lut, speed CSV) resolve
@@ -136,6 +140,9 @@ pub struct ReportSpec {
     /// Per-controller comparison table and bars (runs tagged `controllers`).
     #[serde(default)]
     pub controller_comparison: bool,
+    /// Robustness pass-rate and worst-case tables (runs tagged `robustness` and `kind:<kind>`).
+    #[serde(default)]
+    pub robustness: bool,
     /// Per-run plots (path, speed, lateral acceleration, CTE).
     #[serde(default = "yes")]
     pub run_plots: bool,
