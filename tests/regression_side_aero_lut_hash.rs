@@ -3,13 +3,14 @@
 //! curvature-to-steer tables were refused as stale when the new fields were serialised.
 
 use truckbench::lut::LutMap;
-use truckbench::sim::resolve_path;
+use std::path::Path;
 
 #[test]
 fn shipped_tables_still_match_their_vehicle_files() {
     for v in ["tractor_4x2", "tractor_semitrailer"] {
-        let vehicle = resolve_path(&format!("vehicles/{v}.json"));
-        let table = resolve_path(&format!("vehicles/{v}.lut.json"));
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles");
+        let vehicle = dir.join(format!("{v}.json"));
+        let table = dir.join(format!("{v}.lut.json"));
         if let Err(e) = LutMap::load(&table, &vehicle) {
             panic!("{v}: {e}");
         }
