@@ -12,8 +12,12 @@ use crate::control::speed::{CurvatureCap, SpeedProfile};
 use crate::runner::{self, RunOptions, RunnerError};
 use crate::sim::{self, Prepared, Scenario, Suite};
 
-/// Below this closed-loop real-time factor something is badly wrong (issue #8); CI fails on it.
-pub const RTF_FLOOR: f64 = 20.0;
+/// Above this cost of one closed-loop physics step, in reference-loop steps, something is badly
+/// wrong; CI fails on it. A ratio, not a real-time factor: on the shared 2-core machines the
+/// reference step itself has measured 55-91 ns from one run to the next, so an absolute RTF floor
+/// fails or passes with the machine's load. 1000 steps is a 20x real-time floor at a 50 ns
+/// reference step (the 20x floor this replaced, at the 55 ns of the machine it was set on).
+pub const MAX_REFERENCE_RATIO: f64 = 1000.0;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
@@ -36,11 +40,15 @@ pub struct BenchReport {
 }
 
 impl BenchReport {
-    /// Rows that fail a hard floor (the RTF floor); targets are reported, not enforced.
+    /// Closed-loop rows costing more than [`MAX_REFERENCE_RATIO`] reference steps per physics
+    /// step; targets are reported, not enforced.
     pub fn hard_failures(&self) -> Vec<&BenchRow> {
         self.rows
             .iter()
-            .filter(|r| r.name.starts_with("closed loop") && r.value < RTF_FLOOR)
+            .filter(|r| {
+                r.name.starts_with("closed loop")
+                    && r.reference_ratio.is_some_and(|x| x > MAX_REFERENCE_RATIO)
+            })
             .collect()
     }
 
@@ -166,7 +174,7 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
             value: rtf_off,
             unit: "× real time".into(),
             reference_ratio: Some(wall_off * 1e9 / steps / reference_ns),
-            target: Some("≥ 200× (floor 20×)".into()),
+            target: Some("≥ 200× (hard limit ≤ 1000 reference steps)".into()),
             pass: Some(rtf_off >= 200.0),
         });
         #[cfg(feature = "rerun")]

@@ -290,10 +290,11 @@ fn main() -> Result<ExitCode> {
             if !bad.is_empty() {
                 for r in bad {
                     eprintln!(
-                        "FAIL: {} = {:.1} (floor {})",
+                        "FAIL: {} = {:.1}, {:.0} reference steps per physics step (limit {})",
                         r.name,
                         r.value,
-                        truckbench::bench::RTF_FLOOR
+                        r.reference_ratio.unwrap_or(f64::NAN),
+                        truckbench::bench::MAX_REFERENCE_RATIO
                     );
                 }
                 return Ok(ExitCode::FAILURE);
