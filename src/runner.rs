@@ -119,9 +119,15 @@ impl ShardSpec {
         let (index, count, from) = if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
             let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
             let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                RunnerError::ShardEnv("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into())
+                RunnerError::ShardEnv(
+                    "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into(),
+                )
             })?;
-            (id.checked_sub(min), count, "SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN")
+            (
+                id.checked_sub(min),
+                count,
+                "SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN",
+            )
         } else if let Some(i) = num("JOB_COMPLETION_INDEX")? {
             let count = num("TRUCKBENCH_SHARD_COUNT")?.ok_or_else(|| {
                 RunnerError::ShardEnv(
@@ -451,7 +457,9 @@ fn lock_out_dir(out_dir: &Path) -> Result<std::fs::File, RunnerError> {
         })?;
     match file.try_lock() {
         Ok(()) => Ok(file),
-        Err(std::fs::TryLockError::WouldBlock) => Err(RunnerError::Locked { path: out_dir.into() }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(RunnerError::Locked {
+            path: out_dir.into(),
+        }),
         Err(std::fs::TryLockError::Error(e)) => Err(RunnerError::Lock { path, source: e }),
     }
 }

@@ -61,7 +61,10 @@ fn white_position_noise_has_the_configured_standard_deviation_and_zero_mean() {
         let seen = sensor.observe(truth);
         ex.push(seen.position.x - truth.position.x);
         ey.push(seen.position.y - truth.position.y);
-        assert_eq!(seen.heading_rad, truth.heading_rad, "heading must be untouched");
+        assert_eq!(
+            seen.heading_rad, truth.heading_rad,
+            "heading must be untouched"
+        );
     }
     for e in [&ex, &ey] {
         let (sd, mean) = std_and_mean(e);
@@ -147,7 +150,10 @@ fn sensing_noise_is_deterministic_for_a_seed_and_changes_with_it() {
     assert_ne!(a.trace.samples, c.trace.samples);
     // The metrics read the truth: the steer-axle CTE is the plant's, not the noisy position.
     let clean = run_of(&scenario(None, 11));
-    assert_eq!(a.trace.samples[0].cte_steer_axle_m, clean.trace.samples[0].cte_steer_axle_m);
+    assert_eq!(
+        a.trace.samples[0].cte_steer_axle_m,
+        clean.trace.samples[0].cte_steer_axle_m
+    );
 }
 
 #[test]
@@ -157,7 +163,10 @@ fn actuation_variant_replaces_the_vehicle_files_steering_values() {
     let s = &prep.params.tractor.steering;
     assert_eq!((s.delay_s, s.lag_s), (0.24, 0.27));
     let nominal = Prepared::new(&scenario(None, 0)).unwrap();
-    assert_eq!(s.max_rate_radps, nominal.params.tractor.steering.max_rate_radps);
+    assert_eq!(
+        s.max_rate_radps,
+        nominal.params.tractor.steering.max_rate_radps
+    );
 }
 
 fn refusal(d: serde_json::Value) -> String {
@@ -175,12 +184,30 @@ fn refusal(d: serde_json::Value) -> String {
 #[test]
 fn bad_disturbance_configs_are_refused_naming_the_field() {
     for (d, field) in [
-        (serde_json::json!({ "sensing": { "latency_s": -0.1 } }), "disturbances.sensing.latency_s"),
-        (serde_json::json!({ "sensing": { "latency_s": 0.015 } }), "disturbances.sensing.latency_s"),
-        (serde_json::json!({ "sensing": { "position_noise_m": -1.0 } }), "disturbances.sensing.position_noise_m"),
-        (serde_json::json!({ "actuation": { "steer_delay_s": -0.2 } }), "disturbances.actuation.steer_delay_s"),
-        (serde_json::json!({ "actuation": { "steer_rate_max_radps": 0.0 } }), "disturbances.actuation.steer_rate_max_radps"),
-        (serde_json::json!({ "sensing": { "latency": 0.1 } }), "latency"),
+        (
+            serde_json::json!({ "sensing": { "latency_s": -0.1 } }),
+            "disturbances.sensing.latency_s",
+        ),
+        (
+            serde_json::json!({ "sensing": { "latency_s": 0.015 } }),
+            "disturbances.sensing.latency_s",
+        ),
+        (
+            serde_json::json!({ "sensing": { "position_noise_m": -1.0 } }),
+            "disturbances.sensing.position_noise_m",
+        ),
+        (
+            serde_json::json!({ "actuation": { "steer_delay_s": -0.2 } }),
+            "disturbances.actuation.steer_delay_s",
+        ),
+        (
+            serde_json::json!({ "actuation": { "steer_rate_max_radps": 0.0 } }),
+            "disturbances.actuation.steer_rate_max_radps",
+        ),
+        (
+            serde_json::json!({ "sensing": { "latency": 0.1 } }),
+            "latency",
+        ),
     ] {
         let e = refusal(d.clone());
         assert!(e.contains(field), "{d}: {e}");

@@ -30,12 +30,19 @@ fn offset_start_of_0_7_m_puts_a_body_corner_of_each_unit_over_the_edge_with_axle
         .samples
         .iter()
         .flat_map(|s| {
-            [Some(s.cte_steer_axle_m), Some(s.cte_drive_axle_m), s.cte_trailer_axle_m]
-                .into_iter()
-                .flatten()
+            [
+                Some(s.cte_steer_axle_m),
+                Some(s.cte_drive_axle_m),
+                s.cte_trailer_axle_m,
+            ]
+            .into_iter()
+            .flatten()
         })
         .fold(0.0_f64, |a, e| a.max(e.abs()));
-    assert!(axle_max <= 0.7 + 1e-6, "axle centre {axle_max} m off the path");
+    assert!(
+        axle_max <= 0.7 + 1e-6,
+        "axle centre {axle_max} m off the path"
+    );
     let m = out.metrics.as_ref().unwrap();
     for unit in ["tractor", "trailer"] {
         let first = m
@@ -49,7 +56,11 @@ fn offset_start_of_0_7_m_puts_a_body_corner_of_each_unit_over_the_edge_with_axle
         assert!(m.lane.units[unit].max_beyond_edge_m > 0.1, "{:?}", m.lane);
     }
     assert!(!out.failures.is_empty());
-    assert!(out.failures[0].contains("left its lane"), "{:?}", out.failures);
+    assert!(
+        out.failures[0].contains("left its lane"),
+        "{:?}",
+        out.failures
+    );
 }
 
 #[test]
@@ -67,7 +78,8 @@ fn non_positive_lane_width_is_refused_naming_the_field() {
         .err()
         .map(|e| e.to_string());
     assert!(
-        e.as_deref().is_some_and(|m| m.contains("metrics.lane_width_m")),
+        e.as_deref()
+            .is_some_and(|m| m.contains("metrics.lane_width_m")),
         "{e:?}"
     );
 }

@@ -80,7 +80,11 @@ fn body_corner_crossing_the_edge_is_a_departure_with_unit_corner_time_and_statio
     assert!((tractor.max_beyond_edge_m - 0.05).abs() < 1e-12);
     assert!((tractor.min_margin_m + 0.05).abs() < 1e-12);
     // 19.99 s − 12.34 s outside, to a sample.
-    assert!((tractor.time_outside_s - 7.66).abs() < 0.011, "{}", tractor.time_outside_s);
+    assert!(
+        (tractor.time_outside_s - 7.66).abs() < 0.011,
+        "{}",
+        tractor.time_outside_s
+    );
     assert!((m.lane.time_outside_s - tractor.time_outside_s).abs() < 1e-12);
     let trailer = m.lane.units["trailer"];
     assert_eq!(trailer.time_outside_s, 0.0);
@@ -93,7 +97,11 @@ fn every_return_beyond_the_edge_is_a_new_departure() {
     // Left corners out for 1 s, back in, out again.
     let tr = trace(1000, 0.01, |t| TraceSample {
         time_s: t,
-        body_corners_lateral_m: corners_at(if (2.0..3.0).contains(&t) || t >= 6.0 { 0.6 } else { 0.0 }),
+        body_corners_lateral_m: corners_at(if (2.0..3.0).contains(&t) || t >= 6.0 {
+            0.6
+        } else {
+            0.0
+        }),
         ..Default::default()
     });
     let d = lane_departures(&tr, 3.6);

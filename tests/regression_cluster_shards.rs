@@ -28,7 +28,12 @@ fn merge(out: &Path) -> std::process::Output {
     let mut dirs: Vec<_> = std::fs::read_dir(out)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("shard-"))
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("shard-")
+        })
         .collect();
     dirs.sort();
     Command::new(BIN)
@@ -46,7 +51,11 @@ fn slurm_array_slices_merge_once_the_killed_slice_is_rerun() {
     let suite = three_runs(&dir);
     let out = dir.join("results");
     let slurm = |id: &'static str| {
-        [("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_COUNT", "3")]
+        [
+            ("SLURM_ARRAY_TASK_ID", id),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ]
     };
     for id in ["0", "1"] {
         let o = shard_auto(&suite, &out, &slurm(id)).output().unwrap();
@@ -57,7 +66,10 @@ fn slurm_array_slices_merge_once_the_killed_slice_is_rerun() {
     let results = out.join("shard-2-of-3/results.json");
     let start = Instant::now();
     while !results.exists() {
-        assert!(start.elapsed() < Duration::from_secs(120), "slice 2 never started");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "slice 2 never started"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     child.kill().unwrap();
@@ -79,9 +91,16 @@ fn an_indexed_job_slice_takes_its_index_and_names_a_missing_one() {
     let dir = scratch("cluster_k8s");
     let suite = three_runs(&dir);
     let out = dir.join("results");
-    let o = shard_auto(&suite, &out, &[("JOB_COMPLETION_INDEX", "1"), ("TRUCKBENCH_SHARD_COUNT", "3")])
-        .output()
-        .unwrap();
+    let o = shard_auto(
+        &suite,
+        &out,
+        &[
+            ("JOB_COMPLETION_INDEX", "1"),
+            ("TRUCKBENCH_SHARD_COUNT", "3"),
+        ],
+    )
+    .output()
+    .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("shard-1-of-3/results.json").is_file());
     let o = merge(&out);
@@ -94,7 +113,9 @@ fn an_indexed_job_slice_takes_its_index_and_names_a_missing_one() {
 fn shard_auto_without_a_scheduler_is_refused_naming_the_variables() {
     let dir = scratch("cluster_none");
     let suite = three_runs(&dir);
-    let o = shard_auto(&suite, &dir.join("results"), &[]).output().unwrap();
+    let o = shard_auto(&suite, &dir.join("results"), &[])
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(

@@ -76,8 +76,16 @@ fn refused_scenario(test: &str, field_json: &str, needles: &[&str]) {
         ),
     );
     let out = dir.join("out").display().to_string();
-    truckbench(&["suite", &suite, "--out", &out, "--rerun", "off", "--no-progress"])
-        .assert_refused(test, needles);
+    truckbench(&[
+        "suite",
+        &suite,
+        "--out",
+        &out,
+        "--rerun",
+        "off",
+        "--no-progress",
+    ])
+    .assert_refused(test, needles);
 }
 
 #[test]
@@ -111,6 +119,14 @@ fn an_empty_suite_is_refused() {
 fn zero_jobs_are_refused() {
     let dir = scratch("jobs_zero");
     let out = dir.join("out").display().to_string();
-    truckbench(&["suite", "quick", "--out", &out, "--jobs", "0", "--no-progress"])
-        .assert_refused("--jobs 0", &["--jobs 0"]);
+    truckbench(&[
+        "suite",
+        "quick",
+        "--out",
+        &out,
+        "--jobs",
+        "0",
+        "--no-progress",
+    ])
+    .assert_refused("--jobs 0", &["--jobs 0"]);
 }

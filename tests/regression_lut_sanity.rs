@@ -27,7 +27,10 @@ fn a_saved_table_carries_its_content_hash_and_an_edit_after_saving_is_refused() 
     v["rows"][0]["speed_mps"] = (v["rows"][0]["speed_mps"].as_f64().unwrap() * 0.99).into();
     std::fs::write(&path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
     let err = LutTable::load(&path).unwrap_err().to_string();
-    assert!(err.contains("content_sha256 does not match") && err.contains("t.lut.json"), "{err}");
+    assert!(
+        err.contains("content_sha256 does not match") && err.contains("t.lut.json"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -39,7 +42,10 @@ fn a_table_whose_curvature_falls_as_steer_rises_is_refused_naming_the_cell() {
     t.rows[2].cells[1].points[0].curvature_1pm = Some(0.5 * k0);
     std::fs::write(&path, serde_json::to_string_pretty(&t).unwrap()).unwrap();
     let err = LutTable::load(&path).unwrap_err().to_string();
-    assert!(err.contains("rows[2].cells[1].points[0]") && err.contains("rises with steer"), "{err}");
+    assert!(
+        err.contains("rows[2].cells[1].points[0]") && err.contains("rises with steer"),
+        "{err}"
+    );
 }
 
 #[test]

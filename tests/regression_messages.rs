@@ -48,21 +48,36 @@ fn a_sharp_corner_in_a_plain_file_is_named_as_a_corner() {
         text += &format!("100,{}\n", i * 5);
     }
     let path = write(&dir, "corner.csv", &text);
-    let err = Road::from_file(std::path::Path::new(&path)).unwrap_err().to_string();
-    assert!(err.contains("corner") && err.contains("corner.csv"), "{err}");
-    assert!(!err.contains("`heading_rad`"), "no heading_rad column in this file: {err}");
+    let err = Road::from_file(std::path::Path::new(&path))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("corner") && err.contains("corner.csv"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("`heading_rad`"),
+        "no heading_rad column in this file: {err}"
+    );
 }
 
 #[test]
 fn a_controller_json_error_names_the_file_and_the_field() {
     let dir = scratch("controller_json");
-    let ctl = write(&dir, "ctl.json", "{ \"type\": \"clothoid\",\n  \"nonsense\": 1 }\n");
+    let ctl = write(
+        &dir,
+        "ctl.json",
+        "{ \"type\": \"clothoid\",\n  \"nonsense\": 1 }\n",
+    );
     let out = dir.join("out").display().to_string();
     let mut args = run_args("straight", "80", &out);
     args[6] = &ctl;
     truckbench(&args).assert_refused(
         "controller JSON",
-        &["ctl.json: invalid controller JSON", "unknown field `nonsense`"],
+        &[
+            "ctl.json: invalid controller JSON",
+            "unknown field `nonsense`",
+        ],
     );
 }
 
@@ -71,8 +86,10 @@ fn export_csv_onto_the_inspected_file_is_refused() {
     let dir = scratch("export_onto_input");
     let path = write(&dir, "arc.csv", &arc_csv(500.0, 5.0, 400.0, false));
     let before = std::fs::read(&path).unwrap();
-    truckbench(&["road", "inspect", &path, "--export-csv", &path])
-        .assert_refused("--export-csv onto input", &["is the road file being inspected"]);
+    truckbench(&["road", "inspect", &path, "--export-csv", &path]).assert_refused(
+        "--export-csv onto input",
+        &["is the road file being inspected"],
+    );
     assert_eq!(std::fs::read(&path).unwrap(), before, "input untouched");
 }
 

@@ -23,7 +23,11 @@ fn a_relative_speed_csv_is_read_from_the_working_directory() {
 fn a_relative_vehicle_path_missing_in_the_working_directory_is_an_error() {
     let dir = scratch("relative_vehicle");
     // vehicles/tractor_4x2.json exists in the checkout, not here: it must not be picked up.
-    let o = truckbench_in(&dir, &run_args("straight", "80", "out"), Duration::from_secs(120));
+    let o = truckbench_in(
+        &dir,
+        &run_args("straight", "80", "out"),
+        Duration::from_secs(120),
+    );
     o.assert_refused("relative --vehicle", &["vehicles/tractor_4x2.json"]);
 }
 
@@ -32,7 +36,10 @@ fn a_missing_road_path_says_file_not_found_not_unknown_road() {
     let dir = scratch("missing_road");
     let out = dir.display().to_string();
     let o = truckbench(&run_args("no/such/road.csv", "80", &out));
-    o.assert_refused("missing road path", &["road file", "no/such/road.csv", "not found"]);
+    o.assert_refused(
+        "missing road path",
+        &["road file", "no/such/road.csv", "not found"],
+    );
     assert!(!o.stderr.contains("unknown road"), "{}", o.stderr);
 }
 
@@ -50,8 +57,16 @@ fn refused_suite(test: &str, suite_name: &str, scenario_name: &str, needle: &str
         ),
     );
     let out = dir.join("out").display().to_string();
-    truckbench(&["suite", &suite, "--out", &out, "--rerun", "off", "--no-progress"])
-        .assert_refused(test, &[needle]);
+    truckbench(&[
+        "suite",
+        &suite,
+        "--out",
+        &out,
+        "--rerun",
+        "off",
+        "--no-progress",
+    ])
+    .assert_refused(test, &[needle]);
     assert!(!dir.join("x").exists() && !dir.parent().unwrap().join("x").exists());
 }
 
@@ -81,6 +96,12 @@ fn relative_paths_in_a_suite_file_resolve_against_its_directory() {
             "vehicle": "mine.json", "controller": { "type": "pure_pursuit" },
             "speed": { "type": "constant", "kmh": 0.01 } } ] }"#,
     );
-    truckbench(&["suite", &suite, "--out", &dir.join("out").display().to_string(), "--no-progress"])
-        .assert_refused("suite-relative vehicle", &["target speed 0.01 km/h"]);
+    truckbench(&[
+        "suite",
+        &suite,
+        "--out",
+        &dir.join("out").display().to_string(),
+        "--no-progress",
+    ])
+    .assert_refused("suite-relative vehicle", &["target speed 0.01 km/h"]);
 }

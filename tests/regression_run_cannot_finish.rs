@@ -22,7 +22,11 @@ fn a_speed_csv_of_zero_kmh_is_refused_naming_the_station() {
     let out = dir.display().to_string();
     truckbench(&run_args("straight", &csv, &out)).assert_refused(
         "speed CSV reaching 0 km/h",
-        &["at station", "could not reach its end", "must be ≥ 3.6 km/h"],
+        &[
+            "at station",
+            "could not reach its end",
+            "must be ≥ 3.6 km/h",
+        ],
     );
 }
 
@@ -53,7 +57,12 @@ fn the_time_limit_fails_the_run_naming_time_and_station() {
     );
     let out_dir = dir.join("out");
     let o = truckbench(&[
-        "suite", &suite, "--out", &out_dir.display().to_string(), "--rerun", "off",
+        "suite",
+        &suite,
+        "--out",
+        &out_dir.display().to_string(),
+        "--rerun",
+        "off",
         "--no-progress",
     ]);
     o.assert_clean("time limit");

@@ -12,7 +12,14 @@ use cli::{BIN, scratch, three_runs, truckbench};
 
 fn shard(suite: &str, out: &Path, shard: &str) -> cli::Outcome {
     let o = truckbench(&[
-        "suite", suite, "--out", &out.display().to_string(), "--shard", shard, "--rerun", "off",
+        "suite",
+        suite,
+        "--out",
+        &out.display().to_string(),
+        "--shard",
+        shard,
+        "--rerun",
+        "off",
         "--no-progress",
     ]);
     o.assert_clean(shard);
@@ -73,7 +80,10 @@ fn wait_for(child: &mut std::process::Child, what: &str, ok: impl Fn() -> bool) 
         if let Some(status) = child.try_wait().unwrap() {
             panic!("suite ended ({status}) before {what}");
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "no {what} in 120 s");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no {what} in 120 s"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -83,13 +93,21 @@ fn a_killed_shard_reads_as_incomplete_from_its_first_write() {
     let dir = scratch("killed_shard");
     let out = dir.join("killed");
     let mut child = start_interrupt_suite(&out);
-    wait_for(&mut child, "the first results.json", || read_results(&out).is_some());
+    wait_for(&mut child, "the first results.json", || {
+        read_results(&out).is_some()
+    });
     child.kill().unwrap(); // SIGKILL: no chance to write anything more
     child.wait().unwrap();
     let res = read_results(&out).unwrap();
     let pending = res["not_finished"].as_array().unwrap();
-    assert!(!pending.is_empty(), "the first write lists the pending scenarios: {res}");
-    assert_eq!(res["scenarios"], serde_json::json!(["a_short", "b_long", "c_after"]));
+    assert!(
+        !pending.is_empty(),
+        "the first write lists the pending scenarios: {res}"
+    );
+    assert_eq!(
+        res["scenarios"],
+        serde_json::json!(["a_short", "b_long", "c_after"])
+    );
     let o = merge(&[&out], &dir.join("merged"));
     assert_eq!(o.code, Some(2), "{o:?}");
     assert!(o.stderr.contains("incomplete shard"), "{}", o.stderr);
@@ -103,7 +121,9 @@ fn sigterm_stops_the_suite_like_sigint_and_writes_the_report() {
     let mut child = start_interrupt_suite(&out);
     wait_for(&mut child, "a_short's result", || {
         read_results(&out).is_some_and(|r| {
-            r["runs"].as_array().is_some_and(|a| a.iter().any(|x| x["name"] == "a_short"))
+            r["runs"]
+                .as_array()
+                .is_some_and(|a| a.iter().any(|x| x["name"] == "a_short"))
         })
     });
     let sent = Command::new("kill")
@@ -122,10 +142,17 @@ fn sigterm_stops_the_suite_like_sigint_and_writes_the_report() {
         }
         std::thread::sleep(Duration::from_millis(20));
     };
-    assert_eq!(status.code(), Some(130), "interrupted, not killed: {status}");
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "interrupted, not killed: {status}"
+    );
     assert!(out.join("report.md").is_file());
     let res = read_results(&out).unwrap();
-    assert_eq!(res["not_finished"], serde_json::json!(["b_long", "c_after"]));
+    assert_eq!(
+        res["not_finished"],
+        serde_json::json!(["b_long", "c_after"])
+    );
 }
 
 #[test]
@@ -142,7 +169,13 @@ fn a_second_process_on_the_same_out_dir_is_refused() {
     lock.lock().unwrap();
     let suite = three_runs(&dir);
     truckbench(&[
-        "suite", &suite, "--out", &out.display().to_string(), "--rerun", "off", "--no-progress",
+        "suite",
+        &suite,
+        "--out",
+        &out.display().to_string(),
+        "--rerun",
+        "off",
+        "--no-progress",
     ])
     .assert_refused("same --out", &["in use by another truckbench process"]);
     assert!(!out.join("results.json").exists(), "nothing written");

@@ -2,8 +2,8 @@
 //! not change the parameter hash of vehicle files that leave it at its default: the shipped
 //! curvature-to-steer tables were refused as stale when the new fields were serialised.
 
-use truckbench::lut::LutMap;
 use std::path::Path;
+use truckbench::lut::LutMap;
 
 #[test]
 fn shipped_tables_still_match_their_vehicle_files() {

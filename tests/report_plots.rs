@@ -511,7 +511,9 @@ mod suite_figures {
             }
             shards.push(d);
         }
-        let merged = truckbench::runner::merge_dirs(&shards, &root.join("merged")).unwrap().0;
+        let merged = truckbench::runner::merge_dirs(&shards, &root.join("merged"))
+            .unwrap()
+            .0;
         assert_eq!(merged.runs.len(), res.runs.len());
         check_figures(&root.join("merged"));
         // Every shard's per-run plots are copied over and linked from the merged report.

@@ -46,7 +46,12 @@ fn inspect_json_of_the_real_shasta_road_gives_length_radius_and_provenance() {
     assert_eq!(v["label"], "real x/y (Caltrans), placeholder profile");
     let p = &v["provenance"];
     assert!(p["source"].as_str().unwrap().contains("Caltrans"));
-    assert!(p["licence"].as_str().unwrap().contains("no explicit open licence"));
+    assert!(
+        p["licence"]
+            .as_str()
+            .unwrap()
+            .contains("no explicit open licence")
+    );
     assert_eq!(p["parts"]["plan"]["kind"], "real");
     assert_eq!(p["parts"]["profile"]["kind"], "placeholder");
     assert_eq!(p["parts"]["superelevation"]["kind"], "synthetic");
@@ -225,9 +230,7 @@ fn metadata_without_attribution_for_a_licence_that_needs_one_is_refused() {
     );
     let err = load_err(&path);
     assert!(
-        err.contains("road.meta.json")
-            && err.contains("attribution")
-            && err.contains("ODbL-1.0"),
+        err.contains("road.meta.json") && err.contains("attribution") && err.contains("ODbL-1.0"),
         "{err}"
     );
 }
@@ -258,12 +261,18 @@ fn a_json_road_with_a_bad_provenance_block_is_refused() {
     )
     .unwrap();
     let err = load_err(&path);
-    assert!(err.contains("track.json") && err.contains("guessed"), "{err}");
+    assert!(
+        err.contains("track.json") && err.contains("guessed"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_sidecar_is_not_a_road() {
     let err = load_err(&shipped_file("i5_shasta_lake.meta.json"));
-    assert!(err.contains("metadata") && err.contains("not a road"), "{err}");
+    assert!(
+        err.contains("metadata") && err.contains("not a road"),
+        "{err}"
+    );
     assert!(!road::shipped_names().iter().any(|n| n.ends_with(".meta")));
 }

@@ -202,8 +202,6 @@ impl LutTable {
         Ok(table)
     }
 
-
-
     /// Read a table and refuse it unless it was built from exactly this vehicle file.
     pub fn load_for_vehicle(path: &Path, vehicle_file: &Path) -> Result<Self, LutError> {
         let table = Self::load(path)?;
@@ -343,7 +341,6 @@ fn without_hash_line(text: &str) -> String {
         .filter(|l| !l.starts_with("  \"content_sha256\": "))
         .collect()
 }
-
 
 /// Atomic write (see [`crate::fsutil::write_atomically`]) with the LUT error type.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), LutError> {

@@ -77,7 +77,10 @@ pub fn lane_metrics(trace: &Trace, lane_width_m: f64) -> LaneMetrics {
     for s in &trace.samples {
         let mut any = false;
         for (u, lat) in s.body_corners_lateral_m.iter().enumerate() {
-            let margin = lat.iter().map(|y| half - y.abs()).fold(f64::INFINITY, f64::min);
+            let margin = lat
+                .iter()
+                .map(|y| half - y.abs())
+                .fold(f64::INFINITY, f64::min);
             let e = units.entry(UNITS[u].to_string()).or_insert(UnitLane {
                 time_outside_s: 0.0,
                 max_beyond_edge_m: 0.0,

@@ -514,8 +514,11 @@ fn attribution_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result 
     if roads.is_empty() {
         return Ok(());
     }
-    writeln!(md, "## Road data
-")?;
+    writeln!(
+        md,
+        "## Road data
+"
+    )?;
     for (road, r) in roads {
         match &r.road_provenance {
             Some(p) => {

@@ -38,7 +38,10 @@ pub(crate) fn section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     if runs.is_empty() {
         return Ok(());
     }
-    writeln!(md, "## Robustness: pass rate (runs with no body corner beyond the lane edge)\n")?;
+    writeln!(
+        md,
+        "## Robustness: pass rate (runs with no body corner beyond the lane edge)\n"
+    )?;
     let mut rate: BTreeMap<(&str, &str), (usize, usize)> = BTreeMap::new();
     for (k, r) in &runs {
         let e = rate.entry((r.controller.as_str(), k)).or_default();

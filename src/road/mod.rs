@@ -12,7 +12,9 @@ pub mod provenance;
 
 pub use centreline::{Centreline, Node, PlanPoint, Projection, RoadPoint, wrap_angle};
 pub use param::{Element, Geometry, Placement, RoadDescription};
-pub use provenance::{DataKind, Part, Parts, Provenance, ProvenanceRecord, Sidecar, USER_ROAD_LABEL};
+pub use provenance::{
+    DataKind, Part, Parts, Provenance, ProvenanceRecord, Sidecar, USER_ROAD_LABEL,
+};
 
 use std::path::{Path, PathBuf};
 

@@ -245,7 +245,10 @@ impl RoadDescription {
             if !(v.is_finite() && v >= 0.0) {
                 Err(bad(field, format!("must be ≥ 0 and finite, got {v}")))
             } else if v > MAX_ROAD_LENGTH_M {
-                Err(bad(field, format!("{v} m is longer than the longest road, {MAX_ROAD_LENGTH_M} m")))
+                Err(bad(
+                    field,
+                    format!("{v} m is longer than the longest road, {MAX_ROAD_LENGTH_M} m"),
+                ))
             } else {
                 Ok(())
             }

@@ -307,7 +307,8 @@ impl<'a> Sensor<'a> {
             return noisy;
         }
         if self.pipeline.is_empty() {
-            self.pipeline.extend(std::iter::repeat_n(noisy, self.delay_periods));
+            self.pipeline
+                .extend(std::iter::repeat_n(noisy, self.delay_periods));
         }
         self.pipeline.push_back(noisy);
         self.pipeline.pop_front().unwrap_or(noisy)

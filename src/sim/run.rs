@@ -87,7 +87,10 @@ pub(crate) fn relative_note(base_dir: &Path, p: &str) -> String {
         return String::new();
     }
     let base = if base_dir.as_os_str().is_empty() {
-        std::env::current_dir().map_or_else(|_| "the working directory".into(), |d| format!("the working directory {}", d.display()))
+        std::env::current_dir().map_or_else(
+            |_| "the working directory".into(),
+            |d| format!("the working directory {}", d.display()),
+        )
     } else {
         base_dir.display().to_string()
     };
@@ -108,7 +111,11 @@ impl Prepared {
                 scenario.name, scenario.initial_heading_offset_rad
             )));
         }
-        if let Some(w) = scenario.metrics.lane_width_m.filter(|w| !(*w > 0.0 && w.is_finite())) {
+        if let Some(w) = scenario
+            .metrics
+            .lane_width_m
+            .filter(|w| !(*w > 0.0 && w.is_finite()))
+        {
             return Err(SimError::Config(format!(
                 "scenario '{}': metrics.lane_width_m must be > 0 m and finite, got {w}",
                 scenario.name
@@ -134,9 +141,7 @@ impl Prepared {
         scenario
             .controller
             .build(&control_geometry(&params), map.clone())?;
-        let speed = scenario
-            .speed
-            .schedule(&road, &scenario.base_dir)?;
+        let speed = scenario.speed.schedule(&road, &scenario.base_dir)?;
         let (start_station_m, end_station_m) = run_span(scenario, &road, &params)?;
         check_speeds(scenario, &speed, &params, start_station_m, end_station_m)?;
         let time_limit_s = match scenario.time_limit_s {
@@ -210,7 +215,9 @@ fn run_span(
     let length_m = road.length_m();
     let end = match scenario.end_station_m {
         Some(e) if !(e.is_finite() && e > 0.0) => {
-            return Err(bad(format!("end_station_m must be > 0 m and finite, got {e}")));
+            return Err(bad(format!(
+                "end_station_m must be > 0 m and finite, got {e}"
+            )));
         }
         Some(e) => e.min(length_m),
         None => length_m - ROAD_END_MARGIN_M,
@@ -284,7 +291,11 @@ fn level_top_speed_mps(p: &VehicleParams) -> f64 {
     let (mut lo, mut hi) = (0.0, 1000.0);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if surplus(mid) > 0.0 { lo = mid } else { hi = mid }
+        if surplus(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     lo
 }
@@ -390,7 +401,12 @@ impl Tracker {
             s_prev: Some(start_station_m),
         }
     }
-    pub(super) fn cte(&mut self, road: &Road, p: &Point3<f64>, heading_rad: f64) -> (f64, f64, f64) {
+    pub(super) fn cte(
+        &mut self,
+        road: &Road,
+        p: &Point3<f64>,
+        heading_rad: f64,
+    ) -> (f64, f64, f64) {
         let pr = road.project(
             Point2::new(p.x, p.y),
             heading_rad,

@@ -286,7 +286,10 @@ impl Suite {
             )));
         }
         for s in &scenarios {
-            for (what, name) in [("scenario name", Some(&s.name)), ("recording", s.recording.as_ref())] {
+            for (what, name) in [
+                ("scenario name", Some(&s.name)),
+                ("recording", s.recording.as_ref()),
+            ] {
                 if let Some(name) = name
                     && let Err(why) = check_file_name(name)
                 {
@@ -323,7 +326,10 @@ pub fn check_file_name(name: &str) -> Result<(), String> {
         return Err("is empty".into());
     }
     if name.len() > 150 {
-        return Err(format!("is {} bytes long (at most 150: it names files)", name.len()));
+        return Err(format!(
+            "is {} bytes long (at most 150: it names files)",
+            name.len()
+        ));
     }
     if name.starts_with('.') {
         return Err("starts with '.' (it names files under --out)".into());

@@ -265,7 +265,13 @@ impl VehicleParams {
             }
         };
         positive("tractor.mass_kg", t.mass_kg)?;
-        let sides = [("tractor.aero.side", Some(&t.aero.side)), ("trailer.aero_side", self.trailer.as_ref().map(|tr| &tr.aero_side))];
+        let sides = [
+            ("tractor.aero.side", Some(&t.aero.side)),
+            (
+                "trailer.aero_side",
+                self.trailer.as_ref().map(|tr| &tr.aero_side),
+            ),
+        ];
         for (field, side) in sides {
             if let Some(c) = side.map(|s| s.side_force_coefficient)
                 && !(c >= 0.0 && c.is_finite())

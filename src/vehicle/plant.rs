@@ -9,8 +9,8 @@ use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::VehicleError;
-use super::aero::UnitLoad;
 use super::actuators::{SteeringActuator, capped_drive_force_n};
+use super::aero::UnitLoad;
 use super::params::{AxleParams, VehicleParams};
 use super::state::{BodyState, VehicleState, WheelState};
 use super::tyre::{G_MPS2, TyreModel};

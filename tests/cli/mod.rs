@@ -76,12 +76,18 @@ pub fn truckbench_in(cwd: &Path, args: &[&str], timeout: Duration) -> Outcome {
 
 /// [`truckbench_in`] from the crate root with a 120 s timeout.
 pub fn truckbench(args: &[&str]) -> Outcome {
-    truckbench_in(Path::new(env!("CARGO_MANIFEST_DIR")), args, Duration::from_secs(120))
+    truckbench_in(
+        Path::new(env!("CARGO_MANIFEST_DIR")),
+        args,
+        Duration::from_secs(120),
+    )
 }
 
 /// A fresh, empty scratch directory for one test.
 pub fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli_tests").join(test);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli_tests")
+        .join(test);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
@@ -106,8 +112,20 @@ pub fn vehicle(name: &str) -> String {
 /// `truckbench run` on `road` with the tractor, recording and progress off, output in `out`.
 pub fn run_args<'a>(road: &'a str, speed: &'a str, out: &'a str) -> Vec<&'a str> {
     vec![
-        "run", "--road", road, "--vehicle", "vehicles/tractor_4x2.json", "--controller",
-        "pure_pursuit", "--speed", speed, "--out", out, "--rerun", "off", "--no-progress",
+        "run",
+        "--road",
+        road,
+        "--vehicle",
+        "vehicles/tractor_4x2.json",
+        "--controller",
+        "pure_pursuit",
+        "--speed",
+        speed,
+        "--out",
+        out,
+        "--rerun",
+        "off",
+        "--no-progress",
     ]
 }
 
