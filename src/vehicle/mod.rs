@@ -1,6 +1,6 @@
 //! The truck plant: rapier3d-f64 rigid bodies (tractor, fifth-wheel plate, semitrailer) in a
 //! multibody chain, ray-cast wheels with our own tyre model, steering actuator and powertrain.
-//! Design facts: `shared/design/vehicle-physics.md`.
+//! Parameters, defaults and their sources are documented in `vehicles/README.md`.
 
 mod actuators;
 pub mod aero;
