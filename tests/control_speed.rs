@@ -7,6 +7,7 @@ use std::path::Path;
 use truckbench::control::speed::{
     CurvatureCap, LongitudinalParams, SpeedControlConfig, SpeedController, SpeedProfile,
 };
+use truckbench::vehicle::params::PowertrainParams;
 
 #[test]
 fn curvature_cap_slows_before_a_hairpin_within_the_deceleration_limit() {
@@ -70,20 +71,52 @@ fn params() -> LongitudinalParams {
         drag_area_m2: 6.0,
         air_density_kgpm3: 1.2,
         rolling_resistance: 0.006,
-        max_drive_force_n: 30_000.0,
+        powertrain: PowertrainParams {
+            max_power_w: 1e9,
+            efficiency: 1.0,
+            max_drive_force_n: 30_000.0,
+        },
         max_brake_force_n: 150_000.0,
     }
 }
 
-/// Point-mass truck on a grade with the same resistances the controller assumes.
+/// The shipped tractor's powertrain on a 17 t combination: 8.2 kN at 89 km/h, far below the
+/// 80 kN force cap, so at highway speed the power limit is the one that binds.
+fn power_limited_params() -> LongitudinalParams {
+    LongitudinalParams {
+        mass_kg: 17_000.0,
+        drag_area_m2: 6.0,
+        air_density_kgpm3: 1.1,
+        rolling_resistance: 0.007,
+        powertrain: PowertrainParams {
+            max_power_w: 225e3,
+            efficiency: 0.9,
+            max_drive_force_n: 80e3,
+        },
+        max_brake_force_n: 140_000.0,
+    }
+}
+
+/// Point-mass truck on a grade with the same resistances the controller assumes; the drive
+/// force is capped by the powertrain as the plant caps it.
 fn simulate(
     ctrl: &mut SpeedController,
     target: impl Fn(f64) -> f64,
     grade: impl Fn(f64) -> f64,
     t_end: f64,
 ) -> Vec<(f64, f64, f64)> {
-    let p = params();
-    let (mut v, mut x, dt) = (20.0, 0.0, 0.01);
+    simulate_from(ctrl, &params(), 20.0, target, grade, t_end)
+}
+
+fn simulate_from(
+    ctrl: &mut SpeedController,
+    p: &LongitudinalParams,
+    v0_mps: f64,
+    target: impl Fn(f64) -> f64,
+    grade: impl Fn(f64) -> f64,
+    t_end: f64,
+) -> Vec<(f64, f64, f64)> {
+    let (mut v, mut x, dt) = (v0_mps, 0.0, 0.01);
     let mut out = Vec::new();
     let mut t = 0.0;
     while t < t_end {
@@ -91,7 +124,8 @@ fn simulate(
         assert!(cmd.drive_force_n >= 0.0 && cmd.brake_force_n >= 0.0);
         assert!(cmd.drive_force_n == 0.0 || cmd.brake_force_n == 0.0);
         let load = ctrl.road_load_n(v, grade(x));
-        let a = (cmd.drive_force_n - cmd.brake_force_n - load) / p.mass_kg;
+        let drive = cmd.drive_force_n.min(p.powertrain.drive_force_limit_n(v));
+        let a = (drive - cmd.brake_force_n - load) / p.mass_kg;
         v += a * dt;
         x += v * dt;
         t += dt;
@@ -134,4 +168,42 @@ fn anti_windup_limits_overshoot_after_drive_saturation() {
     );
     let peak = log.iter().map(|s| s.1).fold(0.0, f64::max);
     assert!(peak < 22.5, "overshoot to {peak} m/s after the climb");
+}
+
+#[test]
+fn no_overshoot_when_the_power_limit_holds_the_truck_back() {
+    // Regression: the controller knew only the force cap, so while the engine's power limit held
+    // the truck below target its integrator wound up, and the speed overshot by 3-4 km/h after
+    // every climb and every braking zone.
+    let target = 89.0 / 3.6;
+    let tolerance = 1.0 / 3.6;
+    // A 4 % climb the engine cannot hold 89 km/h on, then level road.
+    let climb = |x: f64| if x < 1500.0 { 0.04 } else { 0.0 };
+    // A braking zone's target released: 70 -> 89 km/h on level road, power-limited all the way.
+    let release = |_: f64| 0.0;
+    for (what, v0, grade) in [
+        ("climb", target, &climb as &dyn Fn(f64) -> f64),
+        ("release", 70.0 / 3.6, &release),
+    ] {
+        let p = power_limited_params();
+        let mut ctrl = SpeedController::new(SpeedControlConfig::default(), p).unwrap();
+        let log = simulate_from(&mut ctrl, &p, v0, |_| target, grade, 300.0);
+        let slowest = log.iter().map(|s| s.1).fold(f64::MAX, f64::min);
+        assert!(
+            slowest < target - 1.0,
+            "{what}: the power limit never bound"
+        );
+        let peak = log.iter().map(|s| s.1).fold(0.0, f64::max);
+        assert!(
+            peak <= target + tolerance,
+            "{what}: overshoot to {:.2} km/h against 89",
+            peak * 3.6
+        );
+        let end = log.last().unwrap().1;
+        assert!(
+            (end - target).abs() < 0.1,
+            "{what}: ends at {:.2} km/h",
+            end * 3.6
+        );
+    }
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{ControlError, invalid, non_negative, positive};
 use crate::road::Road;
+use crate::vehicle::params::PowertrainParams;
 
 const G_MPS2: f64 = 9.80665;
 const KMH_TO_MPS: f64 = 1.0 / 3.6;
@@ -283,7 +284,11 @@ pub struct LongitudinalParams {
     pub air_density_kgpm3: f64,
     /// Rolling resistance coefficient f_r.
     pub rolling_resistance: f64,
-    pub max_drive_force_n: f64,
+    /// Engine power, driveline efficiency and force cap: the controller must know the drive
+    /// force the plant can deliver at the current speed, or its integrator winds up while the
+    /// power limit holds the truck back and the speed overshoots after every climb or braking
+    /// zone (measured: 92.7 km/h against 89 on Cabbage Hill with a force-only limit).
+    pub powertrain: PowertrainParams,
     pub max_brake_force_n: f64,
 }
 
@@ -298,7 +303,7 @@ impl LongitudinalParams {
             drag_area_m2: t.aero.cda_m2,
             air_density_kgpm3: t.aero.air_density_kgpm3,
             rolling_resistance: t.steer_axle.tyre.rolling_resistance,
-            max_drive_force_n: t.powertrain.max_drive_force_n,
+            powertrain: t.powertrain,
             max_brake_force_n: 0.85 * mass_kg * G_MPS2,
         }
     }
@@ -342,7 +347,18 @@ impl SpeedController {
         non_negative("vehicle.drag_area_m2", params.drag_area_m2)?;
         non_negative("vehicle.air_density_kgpm3", params.air_density_kgpm3)?;
         non_negative("vehicle.rolling_resistance", params.rolling_resistance)?;
-        non_negative("vehicle.max_drive_force_n", params.max_drive_force_n)?;
+        non_negative(
+            "vehicle.powertrain.max_drive_force_n",
+            params.powertrain.max_drive_force_n,
+        )?;
+        non_negative(
+            "vehicle.powertrain.max_power_w",
+            params.powertrain.max_power_w,
+        )?;
+        non_negative(
+            "vehicle.powertrain.efficiency",
+            params.powertrain.efficiency,
+        )?;
         non_negative("vehicle.max_brake_force_n", params.max_brake_force_n)?;
         if cfg.kp_per_s == 0.0 && cfg.ki_per_s2 == 0.0 {
             return Err(invalid(
@@ -382,8 +398,10 @@ impl SpeedController {
         grade: f64,
         dt_s: f64,
     ) -> LongitudinalCommand {
-        let p = self.params;
+        let p = &self.params;
         let e = target_mps - speed_mps;
+        // What the powertrain delivers at this speed (traction is the plant's business).
+        let max_drive_n = p.powertrain.drive_force_limit_n(speed_mps);
         let ff = if self.cfg.feedforward {
             self.road_load_n(speed_mps, grade) + p.mass_kg * target_accel_mps2
         } else {
@@ -393,14 +411,13 @@ impl SpeedController {
         let trial = self.integral_m + e * dt_s;
         let f = force(trial);
         // Integrate only while the actuator is not saturated in the direction of the error.
-        let saturated =
-            (f > p.max_drive_force_n && e > 0.0) || (f < -p.max_brake_force_n && e < 0.0);
+        let saturated = (f > max_drive_n && e > 0.0) || (f < -p.max_brake_force_n && e < 0.0);
         if !saturated {
             self.integral_m = trial;
         }
         let f = force(self.integral_m);
         LongitudinalCommand {
-            drive_force_n: f.clamp(0.0, p.max_drive_force_n),
+            drive_force_n: f.clamp(0.0, max_drive_n),
             brake_force_n: (-f).clamp(0.0, p.max_brake_force_n),
         }
     }

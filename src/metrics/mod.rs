@@ -144,6 +144,8 @@ pub struct SpeedStats {
     pub max: f64,
     /// RMS of speed minus target speed.
     pub tracking_rms: f64,
+    /// Largest speed above the target at the same sample (overshoot), ≥ 0.
+    pub max_above_target: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -226,6 +228,10 @@ impl ScenarioMetrics {
                 .sum::<f64>()
                 / n)
                 .sqrt(),
+            max_above_target: win
+                .iter()
+                .map(|s| s.speed_mps - s.target_speed_mps)
+                .fold(0.0, f64::max),
         };
         let la: Vec<f64> = win
             .iter()

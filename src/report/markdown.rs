@@ -424,7 +424,7 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     )?;
     writeln!(
         md,
-        "| scenario | road | veh | controller | SA | TR | TT | ψ_e | steer RMS/max | rate max | sat (s) | a_y tractor / trailer | jerk RMS | RA | offtrack max | lookahead mean | speed mean (km/h) | config |"
+        "| scenario | road | veh | controller | SA | TR | TT | ψ_e | steer RMS/max | rate max | sat (s) | a_y tractor / trailer | jerk RMS | RA | offtrack max | lookahead mean | speed mean / over target (km/h) | config |"
     )?;
     writeln!(
         md,
@@ -441,7 +441,7 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     for r in &res.runs {
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} / {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} / {} | {} | {} | {} | {} | {} / {} | {} |",
             r.name,
             r.road_label,
             r.vehicle_code,
@@ -461,6 +461,7 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             fmt_opt(metric(r, "/trailer_offtracking_m/max_abs"), 3),
             fmt_opt(metric(r, "/lookahead_m/mean"), 2),
             fmt_opt(metric(r, "/speed_mps/mean").map(|v| v * 3.6), 1),
+            fmt_opt(metric(r, "/speed_mps/max_above_target").map(|v| v * 3.6), 2),
             r.config_hash
         )?;
     }

@@ -70,11 +70,9 @@ pub fn capped_drive_force_n(
     speed_mps: f64,
     traction_limit_n: f64,
 ) -> f64 {
-    let power_cap = p.efficiency * p.max_power_w / speed_mps.abs().max(1.0);
     command_n
         .max(0.0)
-        .min(power_cap)
-        .min(p.max_drive_force_n)
+        .min(p.drive_force_limit_n(speed_mps))
         .min(traction_limit_n.max(0.0))
 }
 

@@ -90,7 +90,7 @@ pub struct SteeringParams {
 }
 
 /// Engine and driveline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PowertrainParams {
     /// Engine power [W].
@@ -99,6 +99,13 @@ pub struct PowertrainParams {
     pub efficiency: f64,
     /// Maximum tractive force at the wheels (engine torque × lowest gear / radius) [N].
     pub max_drive_force_n: f64,
+}
+
+impl PowertrainParams {
+    /// Drive force the powertrain can put on the wheels at a speed: min(η·P/max(v, 1 m/s), F_max).
+    pub fn drive_force_limit_n(&self, speed_mps: f64) -> f64 {
+        (self.efficiency * self.max_power_w / speed_mps.abs().max(1.0)).min(self.max_drive_force_n)
+    }
 }
 
 /// Aerodynamic drag of the whole vehicle, applied at the tractor CG.
