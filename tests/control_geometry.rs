@@ -314,6 +314,7 @@ fn road_from(name: &str, len: f64, f: impl FnMut(f64) -> Node) -> Road {
         centreline: Centreline::resample(0.0, len, f).unwrap(),
         lane_width_m: 3.6,
         lane_count: 1,
+        corridor: None,
         provenance: Provenance::default(),
     }
 }

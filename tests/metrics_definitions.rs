@@ -1,7 +1,10 @@
 //! Metric definitions pinned on synthetic traces with known answers.
 
-use truckbench::metrics::{MetricsConfig, ScenarioMetrics, Stats, lane_departures};
-use truckbench::sim::{Trace, TraceSample};
+use truckbench::metrics::{LaneLines, MetricsConfig, ScenarioMetrics, Stats, lane_departures};
+use truckbench::sim::{CornerOnPath, Trace, TraceSample};
+
+/// The default scoring of a road without fixed lines: a 3.6 m lane centred on the path.
+const LANE: LaneLines = LaneLines::Centred { width_m: 3.6 };
 
 fn trace(n: usize, dt: f64, f: impl Fn(f64) -> TraceSample) -> Trace {
     Trace {
@@ -24,7 +27,7 @@ fn rms_of_a_sine_is_amplitude_over_root_two() {
         target_speed_mps: 25.0,
         ..Default::default()
     });
-    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
     assert!(
         (m.cte_m.steer_axle.rms - 0.3 / 2f64.sqrt()).abs() < 1e-4,
         "{}",
@@ -44,17 +47,23 @@ fn settling_window_is_excluded_from_statistics() {
         cte_steer_axle_m: if t < 5.0 { 1.0 } else { 0.1 },
         ..Default::default()
     });
-    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
     assert!((m.cte_m.steer_axle.rms - 0.1).abs() < 1e-12);
     assert_eq!(m.window_s[0], 5.0);
 }
 
 /// Tractor corners at ±1.25 m around `offset(t)`, trailer corners at ±1.275 m around 0.
-fn corners_at(offset_m: f64) -> Vec<[f64; 4]> {
+fn corners_at(offset_m: f64) -> Vec<[CornerOnPath; 4]> {
     let (t, r) = (1.25, 1.275);
+    let at = |lats: [f64; 4]| {
+        lats.map(|lateral_m| CornerOnPath {
+            station_m: 0.0,
+            lateral_m,
+        })
+    };
     vec![
-        [offset_m + t, offset_m - t, offset_m + t, offset_m - t],
-        [r, -r, r, -r],
+        at([offset_m + t, offset_m - t, offset_m + t, offset_m - t]),
+        at([r, -r, r, -r]),
     ]
 }
 
@@ -64,16 +73,16 @@ fn body_corner_crossing_the_edge_is_a_departure_with_unit_corner_time_and_statio
     let tr = trace(2000, 0.01, |t| TraceSample {
         time_s: t,
         station_m: 20.0 * t,
-        body_corners_lateral_m: corners_at(if t >= 12.34 { 0.6 } else { 0.0 }),
+        body_corners: corners_at(if t >= 12.34 { 0.6 } else { 0.0 }),
         ..Default::default()
     });
-    let d = lane_departures(&tr, 3.6);
+    let d = lane_departures(&tr, &LANE);
     let points: Vec<&str> = d.iter().map(|d| d.point.as_str()).collect();
     assert_eq!(points, ["tractor.front_left", "tractor.rear_left"]);
     assert!((d[0].time_s - 12.34).abs() < 0.011);
     assert!((d[0].station_m - 20.0 * d[0].time_s).abs() < 1e-9);
     assert!((d[0].lateral_m - 1.85).abs() < 1e-12);
-    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
     assert_eq!(m.lane_departures, d);
     assert_eq!(m.lane.departures, 2);
     let tractor = m.lane.units["tractor"];
@@ -97,14 +106,14 @@ fn every_return_beyond_the_edge_is_a_new_departure() {
     // Left corners out for 1 s, back in, out again.
     let tr = trace(1000, 0.01, |t| TraceSample {
         time_s: t,
-        body_corners_lateral_m: corners_at(if (2.0..3.0).contains(&t) || t >= 6.0 {
+        body_corners: corners_at(if (2.0..3.0).contains(&t) || t >= 6.0 {
             0.6
         } else {
             0.0
         }),
         ..Default::default()
     });
-    let d = lane_departures(&tr, 3.6);
+    let d = lane_departures(&tr, &LANE);
     assert_eq!(d.len(), 4, "{d:?}");
     assert!((d[2].time_s - 6.0).abs() < 0.011);
 }
@@ -113,11 +122,11 @@ fn every_return_beyond_the_edge_is_a_new_departure() {
 fn staying_inside_the_lane_reports_no_departure() {
     let tr = trace(1000, 0.01, |t| TraceSample {
         time_s: t,
-        body_corners_lateral_m: corners_at(0.54 * t.sin()),
+        body_corners: corners_at(0.54 * t.sin()),
         ..Default::default()
     });
-    assert!(lane_departures(&tr, 3.6).is_empty());
-    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    assert!(lane_departures(&tr, &LANE).is_empty());
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
     assert!(m.lane.units["tractor"].min_margin_m > 0.0);
     assert_eq!(m.lane.time_outside_s, 0.0);
 }
@@ -130,7 +139,7 @@ fn rearward_amplification_is_the_ratio_of_peak_lateral_accelerations() {
         lat_accel_trailer_mps2: Some(2.5 * (t - 0.3).sin()),
         ..Default::default()
     });
-    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default()).unwrap();
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
     let ra = m.rearward_amplification.unwrap();
     assert!((ra - 1.25).abs() < 1e-3, "{ra}");
 }

@@ -16,7 +16,7 @@ use crate::control::SegmentClass;
 use crate::road::Road;
 use crate::sim::{EventKind, Trace, TraceSample};
 
-pub use lane::{Departure, LaneMetrics, UnitLane, lane_departures, lane_metrics};
+pub use lane::{Departure, LaneLines, LaneMetrics, UnitLane, lane_departures, lane_metrics};
 
 const G_MPS2: f64 = 9.81;
 
@@ -27,8 +27,10 @@ pub struct MetricsConfig {
     /// Start-up transient excluded from statistics, s. Default 5 s (published-results.md §5.3).
     #[serde(default = "default_settle_s")]
     pub settle_s: f64,
-    /// Lane width for departure events, m (lane centred on the reference path). Default: the
-    /// road's lane width (its metadata; 3.6 m, 12 ft, when it has none).
+    /// Score against one lane of this width centred on the reference path, m, instead of the
+    /// road's lane lines. Default: the road's lines: a lane-change road's fixed lane lines, else
+    /// a lane of the road's width (its metadata; 3.6 m, 12 ft, when it has none) centred on the
+    /// path.
     #[serde(default)]
     pub lane_width_m: Option<f64>,
 }
@@ -46,16 +48,9 @@ impl Default for MetricsConfig {
 }
 
 impl MetricsConfig {
-    /// This config with an unset lane width taken from the road.
-    pub fn with_road_lane(&self, road: &Road) -> Self {
-        Self {
-            lane_width_m: Some(self.lane_width_m.unwrap_or(road.lane_width_m)),
-            ..*self
-        }
-    }
-
-    fn lane_width(&self) -> f64 {
-        self.lane_width_m.unwrap_or(Road::DEFAULT_LANE_WIDTH_M)
+    /// The lane lines this config scores a run on `road` against.
+    pub fn lane_lines<'a>(&self, road: &'a Road) -> LaneLines<'a> {
+        LaneLines::for_road(road, self.lane_width_m)
     }
 }
 
@@ -187,8 +182,9 @@ impl Timing {
 }
 
 impl ScenarioMetrics {
-    /// Metrics of a trace; `None` when the trace ends before the settling window does.
-    pub fn of(trace: &Trace, cfg: &MetricsConfig) -> Option<Self> {
+    /// Metrics of a trace, lane verdicts against `lanes`; `None` when the trace ends before the
+    /// settling window does.
+    pub fn of(trace: &Trace, cfg: &MetricsConfig, lanes: &LaneLines) -> Option<Self> {
         let win: Vec<&TraceSample> = trace
             .samples
             .iter()
@@ -279,8 +275,8 @@ impl ScenarioMetrics {
             time_per_class_s,
             no_survivor_steps: win.iter().filter(|s| s.controller.no_survivor).count(),
             lut_saturated_steps: win.iter().filter(|s| s.controller.lut_saturated).count(),
-            lane_departures: lane_departures(trace, cfg.lane_width()),
-            lane: lane_metrics(trace, cfg.lane_width()),
+            lane_departures: lane_departures(trace, lanes),
+            lane: lane_metrics(trace, lanes),
         })
     }
 }
@@ -309,12 +305,8 @@ pub fn failure_reasons(trace: &Trace, metrics: Option<&ScenarioMetrics>) -> Vec<
     if let Some(m) = metrics {
         out.extend(m.lane_departures.iter().map(|d| {
             format!(
-                "t = {:.2} s, s = {:.1} m: {} left its lane (lateral {:+.2} m, lane ±{:.2} m)",
-                d.time_s,
-                d.station_m,
-                d.point,
-                d.lateral_m,
-                0.5 * m.lane.lane_width_m
+                "t = {:.2} s, s = {:.1} m: {} left its lane (lateral {:+.2} m, lane line {:+.2} m)",
+                d.time_s, d.station_m, d.point, d.lateral_m, d.edge_m
             )
         }));
     } else {

@@ -12,6 +12,7 @@ use super::blueprint::{self, LoggedRun};
 use super::columns::{RunWriter, decimated_rows, f32x3, log_error, run_path};
 use super::style::{grade_colour, height_colour};
 use super::{RecordError, RerunMode};
+use crate::metrics::LaneLines;
 use crate::road::mesh::RoadMesh;
 use crate::road::{Road, RoadPoint};
 use crate::sim::{BodyBoxes, Trace};
@@ -140,11 +141,14 @@ impl Recorder {
                 .with_radii([0.06_f32]),
         )?;
 
-        let half = road.lane_width_m / 2.0;
-        let edge = |side: f64| {
+        // The lines the lane verdict scores against (fixed lines on a lane-change road).
+        let lines = LaneLines::for_road(road, None);
+        let edge = |left: bool| {
             LineStrip3D::from_iter(points.iter().map(|p| {
-                let offset = p.left_normal() * side * half;
-                let z = p.surface_z_at(side * half);
+                let band = lines.band_at(p.s_m);
+                let lateral = if left { band.left_m } else { band.right_m };
+                let offset = p.left_normal() * lateral;
+                let z = p.surface_z_at(lateral);
                 [
                     (p.position.x + offset.x) as f32,
                     (p.position.y + offset.y) as f32,
@@ -154,7 +158,7 @@ impl Recorder {
         };
         self.log_static(
             "/road/lane_edges",
-            &LineStrips3D::new([edge(1.0), edge(-1.0)])
+            &LineStrips3D::new([edge(true), edge(false)])
                 .with_colors([[235, 235, 235]])
                 .with_radii([0.08_f32]),
         )?;

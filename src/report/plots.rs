@@ -1114,7 +1114,7 @@ mod tests {
             cte_drive_axle_m: 0.0,
             cte_hitch_m: None,
             cte_trailer_axle_m: None,
-            body_corners_lateral_m: Vec::new(),
+            body_corners: Vec::new(),
             heading_error_rad: 0.0,
             steer_cmd_rad: 0.0,
             steer_meas_rad: 0.0,

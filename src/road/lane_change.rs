@@ -82,6 +82,32 @@ impl Iso3888Gates {
         }
     }
 
+    /// Allowed (right, left) `y` at manoeuvre `x` for the lane verdict: a gate's cone lines
+    /// inside it; between two gates, where the course has no cones, the hull of both; on the
+    /// run-in and run-out, a lane of `lane_width_m` centred on the entry or exit gate.
+    pub fn band_y(&self, lane_width_m: f64, x_m: f64) -> (f64, f64) {
+        let half = 0.5 * lane_width_m;
+        let [g1, .., g5] = self.gates;
+        if x_m < g1.x_start_m {
+            return (g1.centre_y_m() - half, g1.centre_y_m() + half);
+        }
+        if x_m > g5.x_end_m {
+            return (g5.centre_y_m() - half, g5.centre_y_m() + half);
+        }
+        let inside = |g: &Gate| (g.x_start_m..=g.x_end_m).contains(&x_m);
+        if let Some(g) = self.gates.iter().find(|g| inside(g)) {
+            return (g.y_right_m, g.y_left_m);
+        }
+        let next = self
+            .gates
+            .iter()
+            .position(|g| g.x_start_m > x_m)
+            .unwrap_or(2)
+            .max(1);
+        let (a, b) = (self.gates[next - 1], self.gates[next]);
+        (a.y_right_m.min(b.y_right_m), a.y_left_m.max(b.y_left_m))
+    }
+
     /// Centreline offset profile: hold the gate centres, quintic transitions over
     /// sections 2 (15–45 m) and 4 (70–95 m) (the project's choice, roads.md §6).
     pub fn profile(&self) -> OffsetProfile {
@@ -105,6 +131,9 @@ impl Iso3888Gates {
     }
 }
 
+/// End of the FHWA course: the 3.66 m offset is held from 183 m to here (1100 ft).
+pub const FHWA_COURSE_END_X_M: f64 = 335.0;
+
 /// A quintic smooth step y_from → y_to over [x_start, x_end]: zero slope and curvature at
 /// both ends, so curvature is continuous.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,6 +151,22 @@ pub struct OffsetProfile {
 }
 
 impl OffsetProfile {
+    /// Allowed (right, left) `y` at manoeuvre `x` for the FHWA lane change's verdict, lanes of
+    /// `lane_width_m` on fixed lines: the origin lane before the lane change starts, both lanes
+    /// from there to the end of the course ([`FHWA_COURSE_END_X_M`], where the trailer has
+    /// long settled), the target lane after it.
+    pub fn fhwa_band_y(lane_width_m: f64, x_m: f64) -> (f64, f64) {
+        let half = 0.5 * lane_width_m;
+        let t = Self::fhwa_12ft().transitions[0];
+        if x_m < t.x_start_m {
+            (t.y_from_m - half, t.y_from_m + half)
+        } else if x_m <= FHWA_COURSE_END_X_M {
+            (t.y_from_m - half, t.y_to_m + half)
+        } else {
+            (t.y_to_m - half, t.y_to_m + half)
+        }
+    }
+
     /// FHWA 12-ft avoidance: y = 0 to 122 m (400 ft), quintic to 3.66 m (12 ft) by 183 m
     /// (600 ft), held after (roads.md §7).
     pub fn fhwa_12ft() -> Self {

@@ -3,6 +3,7 @@
 //! reads the road through [`Road`].
 
 mod centreline;
+pub mod corridor;
 mod csv;
 pub mod inspect;
 pub mod lane_change;
@@ -83,6 +84,8 @@ pub struct Road {
     pub lane_width_m: f64,
     /// Lanes in the direction of travel; the centreline is the centre of the tracked lane.
     pub lane_count: usize,
+    /// Fixed lane lines for a path that changes lane; `None`: one lane centred on the path.
+    pub corridor: Option<corridor::LaneCorridor>,
     pub provenance: Provenance,
 }
 
@@ -140,6 +143,7 @@ impl Road {
                     centreline,
                     lane_width_m,
                     lane_count,
+                    corridor: None,
                     provenance: Provenance {
                         file,
                         record: sidecar.map(|m| m.provenance),

@@ -3,7 +3,8 @@
 
 use serde::Deserialize;
 
-use super::lane_change::{Iso3888Gates, OffsetProfile};
+use super::corridor::LaneCorridor;
+use super::lane_change::{FHWA_COURSE_END_X_M, Iso3888Gates, OffsetProfile};
 use super::{Centreline, Node, Provenance, ProvenanceRecord, Road, RoadError};
 
 /// A parametric road. Unknown fields are rejected.
@@ -253,10 +254,13 @@ impl RoadDescription {
                 Ok(())
             }
         };
-        let local = match &self.geometry {
-            Geometry::Elements { elements } => {
-                integrate_elements(elements).map_err(|why| bad("geometry.elements", why))?
-            }
+        let w = self.lane_width_m;
+        // Lane-change roads carry their fixed lane lines; the others score a lane centred on the path.
+        let (local, corridor) = match &self.geometry {
+            Geometry::Elements { elements } => (
+                integrate_elements(elements).map_err(|why| bad("geometry.elements", why))?,
+                None,
+            ),
             &Geometry::Iso3888DoubleLaneChange {
                 vehicle_width_m,
                 run_in_m,
@@ -265,8 +269,15 @@ impl RoadDescription {
                 positive("geometry.vehicle_width_m", vehicle_width_m)?;
                 non_negative("geometry.run_in_m", run_in_m)?;
                 non_negative("geometry.run_out_m", run_out_m)?;
-                let profile = Iso3888Gates::new(vehicle_width_m).profile();
-                offset_path(&profile, -run_in_m, profile.end_x_m() + 15.0 + run_out_m)?
+                let gates = Iso3888Gates::new(vehicle_width_m);
+                let profile = gates.profile();
+                let local = offset_path(&profile, -run_in_m, profile.end_x_m() + 15.0 + run_out_m)?;
+                let corridor = LaneCorridor::from_frame_lines(
+                    "ISO 3888-1 cone lines inside the gates, their hull between gates, a lane centred on the entry/exit gate outside the course",
+                    &local,
+                    |x| gates.band_y(w, x),
+                );
+                (local, Some(corridor))
             }
             &Geometry::FhwaLaneChange {
                 run_in_m,
@@ -274,7 +285,17 @@ impl RoadDescription {
             } => {
                 non_negative("geometry.run_in_m", run_in_m)?;
                 non_negative("geometry.run_out_m", run_out_m)?;
-                offset_path(&OffsetProfile::fhwa_12ft(), -run_in_m, 335.0 + run_out_m)?
+                let local = offset_path(
+                    &OffsetProfile::fhwa_12ft(),
+                    -run_in_m,
+                    FHWA_COURSE_END_X_M + run_out_m,
+                )?;
+                let corridor = LaneCorridor::from_frame_lines(
+                    "FHWA lane change on fixed lane lines: origin lane, both lanes from the start of the change to the end of the course, then the target lane",
+                    &local,
+                    |x| OffsetProfile::fhwa_band_y(w, x),
+                );
+                (local, Some(corridor))
             }
             &Geometry::FigureEight { a_m, laps } => {
                 positive("geometry.a_m", a_m)?;
@@ -288,7 +309,7 @@ impl RoadDescription {
                         ),
                     ));
                 }
-                lemniscate(a_m, laps)?
+                (lemniscate(a_m, laps)?, None)
             }
         };
         if let Some(record) = &self.provenance {
@@ -300,6 +321,7 @@ impl RoadDescription {
             centreline,
             lane_width_m: self.lane_width_m,
             lane_count: self.lane_count,
+            corridor,
             provenance: Provenance {
                 file: source.to_string(),
                 record: self.provenance.clone(),

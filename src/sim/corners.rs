@@ -5,14 +5,15 @@
 use nalgebra::Vector3;
 
 use super::run::Tracker;
+use super::trace::CornerOnPath;
 use crate::road::Road;
 use crate::vehicle::params::BodyBox;
 use crate::vehicle::{BodyState, VehicleParams, VehicleState};
 
-/// Unit names in the order of [`super::TraceSample::body_corners_lateral_m`].
+/// Unit names in the order of [`super::TraceSample::body_corners`].
 pub const UNITS: [&str; 2] = ["tractor", "trailer"];
 /// Corner names in the order of each unit's entry in
-/// [`super::TraceSample::body_corners_lateral_m`].
+/// [`super::TraceSample::body_corners`].
 pub const CORNERS: [&str; 4] = ["front_left", "front_right", "rear_left", "rear_right"];
 
 /// Ground-level footprint corners of a body box, in its body frame (x forward, y left).
@@ -41,9 +42,9 @@ impl CornerProbe {
         Self { units }
     }
 
-    /// Lateral offset (+ left) of every corner from the reference path, units in [`UNITS`]
-    /// order, corners in [`CORNERS`] order.
-    pub(super) fn sample(&mut self, road: &Road, state: &VehicleState) -> Vec<[f64; 4]> {
+    /// Every corner on the reference path, units in [`UNITS`] order, corners in [`CORNERS`]
+    /// order.
+    pub(super) fn sample(&mut self, road: &Road, state: &VehicleState) -> Vec<[CornerOnPath; 4]> {
         let bodies: [Option<&BodyState>; 2] = [Some(&state.tractor), state.trailer.as_ref()];
         self.units
             .iter_mut()
@@ -52,7 +53,12 @@ impl CornerProbe {
                 let body = body?;
                 let yaw = body.yaw_rad();
                 Some(std::array::from_fn(|i| {
-                    trackers[i].cte(road, &body.to_world(corners[i]), yaw).1
+                    let (station_m, lateral_m, _) =
+                        trackers[i].cte(road, &body.to_world(corners[i]), yaw);
+                    CornerOnPath {
+                        station_m,
+                        lateral_m,
+                    }
                 }))
             })
             .collect()

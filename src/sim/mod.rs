@@ -16,7 +16,7 @@ pub use scenario::{
     DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, crate_root,
     resolve_path, suites_dir,
 };
-pub use trace::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample};
+pub use trace::{BodyBoxes, Box3, CornerOnPath, Event, EventKind, Pose, Trace, TraceSample};
 
 /// Why a scenario could not be set up or run.
 #[derive(Debug, thiserror::Error)]

@@ -586,7 +586,7 @@ pub fn run_with_progress(
                 cte_drive_axle_m: cte_da,
                 cte_hitch_m: cte_hitch,
                 cte_trailer_axle_m: cte_tt,
-                body_corners_lateral_m: corners.sample(road, &state),
+                body_corners: corners.sample(road, &state),
                 heading_error_rad: heading_error,
                 steer_cmd_rad: steer_cmd,
                 steer_meas_rad: state.steer_rad,
@@ -645,7 +645,7 @@ pub fn run_with_progress(
         samples,
         events,
     };
-    let metrics = ScenarioMetrics::of(&trace, &scn.metrics.with_road_lane(road));
+    let metrics = ScenarioMetrics::of(&trace, &scn.metrics, &scn.metrics.lane_lines(road));
     let mut failures = crate::metrics::failure_reasons(&trace, metrics.as_ref());
     if interrupted {
         failures.push("interrupted before the end".into());

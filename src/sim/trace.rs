@@ -21,6 +21,15 @@ impl Default for Pose {
     }
 }
 
+/// A body corner projected on the reference path: each corner has its own station, so lane
+/// lines that change along the path are read where the corner is, not where the axle is.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct CornerOnPath {
+    pub station_m: f64,
+    /// + left of the path, m.
+    pub lateral_m: f64,
+}
+
 /// One sample of the closed loop. Cross-track errors are + left of the path, measured from
 /// each point's own closest-point projection onto the reference path.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -41,9 +50,9 @@ pub struct TraceSample {
     pub cte_drive_axle_m: f64,
     pub cte_hitch_m: Option<f64>,
     pub cte_trailer_axle_m: Option<f64>,
-    /// Lateral offset (+ left) of each unit's ground-level body corners from the reference path,
-    /// units in [`super::UNITS`] order, corners in [`super::CORNERS`] order.
-    pub body_corners_lateral_m: Vec<[f64; 4]>,
+    /// Each unit's ground-level body corners on the reference path, units in [`super::UNITS`]
+    /// order, corners in [`super::CORNERS`] order.
+    pub body_corners: Vec<[CornerOnPath; 4]>,
     pub heading_error_rad: f64,
     pub steer_cmd_rad: f64,
     pub steer_meas_rad: f64,

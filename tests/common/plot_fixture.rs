@@ -10,6 +10,7 @@ fn road(name: &str, centreline: Centreline) -> Road {
         centreline,
         lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
         lane_count: 1,
+        corridor: None,
         provenance: Provenance::default(),
     }
 }
@@ -108,7 +109,7 @@ pub fn synthetic_trace(road: &Road, speed_mps: f64, with_trailer: bool) -> Trace
                 cte_drive_axle_m: cte_tr,
                 cte_hitch_m: None,
                 cte_trailer_axle_m: with_trailer.then_some(cte_tt),
-                body_corners_lateral_m: Vec::new(),
+                body_corners: Vec::new(),
                 heading_error_rad: 0.0,
                 steer_cmd_rad: 0.02,
                 steer_meas_rad: 0.02,

@@ -38,6 +38,7 @@ pub fn arc_road(radius_m: f64, length_m: f64) -> Road {
         centreline: Centreline::from_uniform_nodes(nodes).unwrap(),
         lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
         lane_count: 1,
+        corridor: None,
         provenance: Provenance {
             file: "tests/common/synthetic_trace.rs".into(),
             record: None,
@@ -112,7 +113,7 @@ pub fn trace(road: &Road, samples: usize, trailer: bool) -> Trace {
                 cte_drive_axle_m: 0.9 * cte,
                 cte_hitch_m: trailer.then_some(0.85 * cte),
                 cte_trailer_axle_m: trailer.then_some(0.5 * cte - 0.01),
-                body_corners_lateral_m: Vec::new(),
+                body_corners: Vec::new(),
                 heading_error_rad: 0.01 * (0.5 * t).cos(),
                 steer_cmd_rad: 0.04 + 0.01 * (0.7 * t).sin(),
                 steer_meas_rad: 0.04 + 0.01 * (0.7 * t - 0.1).sin(),

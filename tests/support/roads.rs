@@ -10,6 +10,7 @@ fn road(name: &str, centreline: Centreline) -> Road {
         centreline,
         lane_width_m: Road::DEFAULT_LANE_WIDTH_M,
         lane_count: 1,
+        corridor: None,
         provenance: Provenance {
             file: "tests/support/roads.rs".into(),
             record: None,
