@@ -107,7 +107,7 @@ fn sampled_clothoid_ends_on_its_end_point() {
 
 #[test]
 fn r1_newton_reproduces_the_published_test_vectors() {
-    // controller.md §11, R1 table: (x_L, y_L, κ0) → (c0 guess, c, S, end heading °).
+    // docs/design/controller.md §11, R1 table: (x_L, y_L, κ0) → (c0 guess, c, S, end heading °).
     let cases: [(f64, f64, f64, f64, f64, f64, f64); 3] = [
         (12.0, 0.3, 0.0, 1.041667e-3, 1.040329e-3, 12.006750, 4.2965),
         (

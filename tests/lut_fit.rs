@@ -1,4 +1,4 @@
-//! Circle fits used for the LUT (controller.md §7.3 item 3 and the §11 test vector).
+//! Circle fits used for the LUT (docs/design/controller.md §7.3 item 3, §11 test vector).
 
 use nalgebra::Point2;
 use truckbench::lut::fit;
@@ -39,7 +39,7 @@ fn arc(
 
 #[test]
 fn kasa_and_taubin_recover_the_controller_md_vector_to_a_micrometre() {
-    // 61 points on a 60° arc of radius 250 m about (10, −5) (controller.md §11).
+    // 61 points on a 60° arc of radius 250 m about (10, −5) (docs/design/controller.md §11).
     let pts = arc(61, 250.0, (10.0, -5.0), 0.3, 60_f64.to_radians());
     for (name, c) in [
         ("kasa", fit::kasa(&pts).unwrap()),

@@ -34,9 +34,9 @@ fn at_10_kmh_steer_and_drive_axle_curvature_match_the_kinematic_relation_within_
             t.point_index("drive_axle").unwrap(),
         );
         let mut checked = 0;
-        // The controller.md §7.3 steer list (≤ 8°). Beyond it the plant leaves the kinematic
-        // relation for physical reasons (parallel steer, no Ackermann split; drive-axle slip under
-        // the trailer's pull): at 20° the drive axle is 4.6 % below tan δ / L.
+        // The docs/design/controller.md §7.3 steer list (≤ 8°). Beyond it the plant leaves the
+        // kinematic relation for physical reasons (parallel steer, no Ackermann split; drive-axle
+        // slip under the trailer's pull): at 20° the drive axle is 4.6 % below tan δ / L.
         for cell in row
             .cells
             .iter()

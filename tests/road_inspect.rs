@@ -1,5 +1,5 @@
-//! `road inspect`: the headline geometry of the two real-road files against roads.md, the
-//! JSON form, and the centreline export loading back as the same road.
+//! `road inspect`: the headline geometry of the two real-road files against docs/design/roads.md,
+//! the JSON form, and the centreline export loading back as the same road.
 
 use truckbench::road::{
     self, Road,
@@ -7,12 +7,12 @@ use truckbench::road::{
 };
 
 #[test]
-fn cabbage_hill_wb_summary_matches_the_design_notes() {
+fn cabbage_hill_wb_summary_matches_the_roads_design_doc() {
     let s = RoadSummary::of(&road::shipped("i84_cabbage_hill_wb").unwrap());
     print!("{s}");
-    // roads.md §3.1: 9,665 m; R_min 245–279 m over a 500× range of smoothing (253 m in the
-    // file's 40 m moving average), on the horseshoe (690–1795 m or 2325–3330 m); 654° of
-    // turning; §3.2: main grade −5.39 %, e up to ±0.08, 516 m of descent.
+    // docs/design/roads.md §3.1: 9,665 m; R_min 245–279 m over a 500× range of smoothing (253 m in
+    // the file's 40 m moving average), on the horseshoe (690–1795 m or 2325–3330 m); 654° of
+    // turning; docs/design/roads.md §3.2: main grade −5.39 %, e up to ±0.08, 516 m of descent.
     assert!((s.length_m - 9665.0).abs() < 0.01 * 9665.0);
     assert!(
         (240.0..=280.0).contains(&s.min_radius_m),
@@ -44,8 +44,8 @@ fn cabbage_hill_wb_summary_matches_the_design_notes() {
 fn synthetic_shasta_summary_matches_its_design_table() {
     let s = RoadSummary::of(&road::shipped("i5_shasta_synthetic").unwrap());
     print!("{s}");
-    // roads.md §4: 4,280 m, R_min 650 m (curve 4), 149° of turning, e peak 0.068, 26 m rise.
-    // Radius within 1 % (±6.5 m): κ at the rows is dψ/ds of the heading cubic, which
+    // docs/design/roads.md §4: 4,280 m, R_min 650 m (curve 4), 149° of turning, e peak 0.068, 26 m
+    // rise. Radius within 1 % (±6.5 m): κ at the rows is dψ/ds of the heading cubic, which
     // reproduces the file's exact clothoid κ to 1e-5 1/m (0.7 % of 1/650).
     assert!((s.length_m - 4280.0).abs() < 0.01 * 4280.0);
     assert!((s.min_radius_m - 650.0).abs() < 6.5, "{}", s.min_radius_m);

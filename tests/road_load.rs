@@ -14,7 +14,8 @@ fn cabbage_hill_wb_loads_with_odbl_attribution_and_file_length() {
     assert!(attribution.starts_with("Road geometry © OpenStreetMap contributors"));
     assert!(attribution.contains("ODbL"));
     assert_eq!(r.lane_width_m, 3.6);
-    // The file starts at (0, 0) 516 m above the low end and descends to 0 (roads.md §3.2).
+    // The file starts at (0, 0) 516 m above the low end and descends to 0
+    // (docs/design/roads.md §3.2).
     let (a, b) = (r.eval(0.0), r.eval(r.length_m()));
     assert!(a.position.coords.xy().norm() < 1e-9);
     assert!((a.position.z - 516.0).abs() < 0.01 && b.position.z.abs() < 0.01);
@@ -135,7 +136,8 @@ fn iso3888_course_has_chrono_offsets_and_the_derived_peak_curvatures() {
     let start = r.eval(0.0).position;
     let end = r.eval(r.length_m()).position;
     assert!((start.x + 200.0).abs() < 1e-6 && (end.x - 210.0).abs() < 1e-3);
-    // roads.md §6: y_B = 5.155 m (section 3), y_C = 0.255 m (exit); κ_max 0.032 / 0.044 1/m.
+    // docs/design/roads.md §6: y_B = 5.155 m (section 3), y_C = 0.255 m (exit); κ_max 0.032 / 0.044
+    // 1/m.
     let (k2, y_b) = max_curvature_and_offset(&r, 15.0, 45.0);
     let (k4, _) = max_curvature_and_offset(&r, 70.0, 95.0);
     assert!((y_b - 5.155).abs() < 1e-5, "{y_b}");
@@ -158,7 +160,7 @@ fn fhwa_lane_change_shifts_12ft_with_the_derived_peak_curvature() {
     );
     let (k, y) = max_curvature_and_offset(&r, -200.0, 435.0);
     assert!((y - 3.66).abs() < 1e-6, "{y}");
-    // roads.md §7: κ_max = 0.0057 1/m with the quintic transition.
+    // docs/design/roads.md §7: κ_max = 0.0057 1/m with the quintic transition.
     assert!((k - 0.0057).abs() < 0.0002, "{k}");
     let (k_before, k_after) = (
         max_curvature_and_offset(&r, -200.0, 121.0).0,

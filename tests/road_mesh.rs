@@ -24,7 +24,8 @@ fn world_with(mesh: &RoadMesh) -> PhysicsWorld {
     for c in mesh.colliders().unwrap() {
         world.insert_collider(c, None);
     }
-    // The broad phase only sees the road after collision detection ran (vehicle-physics §3).
+    // The broad phase only sees the road after collision detection ran
+    // (docs/design/vehicle-physics.md §3).
     world.detect_collisions(&(), &());
     world
 }

@@ -62,7 +62,7 @@ fn projection_onto_a_300m_circle_is_within_1mm_offset_and_1cm_station() {
 #[test]
 fn projection_follows_the_cabbage_hill_horseshoe_without_jumping_branches() {
     let road = road::shipped("i84_cabbage_hill_wb").unwrap();
-    // The double hairpin: −174° then +158° (roads.md §3.1), at 25 m/s × 10 ms steps.
+    // The double hairpin: −174° then +158° (docs/design/roads.md §3.1), at 25 m/s × 10 ms steps.
     walk_without_branch_jump(&road, 600.0, 3400.0, 0.25, 3.0);
 }
 
@@ -116,7 +116,7 @@ fn translating_the_road_by_10km_gives_identical_projections() {
 fn projection_never_jumps_branch_at_figure_eight_crossing() {
     let road = road::shipped("figure_eight").unwrap();
     // Two laps; the branches cross at the origin a quarter and three quarters into each lap,
-    // at 90° (roads.md §8), where the other branch is only the lateral offset away.
+    // at 90° (docs/design/roads.md §8), where the other branch is only the lateral offset away.
     let lap = road.length_m() / 2.0;
     for k in [0.25, 0.75, 1.25, 1.75] {
         let s_cross = k * lap;

@@ -1,5 +1,6 @@
 //! The heading the sim hands the controller: body heading plus the tracking point's low-passed
-//! sideslip (controller.md §1), so steady cornering carries no offset from the sideslip.
+//! sideslip (docs/design/controller.md §1), so steady cornering carries no offset from the
+//! sideslip.
 
 use std::sync::atomic::AtomicBool;
 

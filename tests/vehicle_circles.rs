@@ -1,4 +1,5 @@
-//! Steady-state circles: steer angle vs δ = L/R + K·a_y, articulation vs §9 #2 (3 %).
+//! Steady-state circles: steer angle vs δ = L/R + K·a_y, articulation vs
+//! docs/design/vehicle-physics.md §9 #2 (3 %).
 
 mod common;
 

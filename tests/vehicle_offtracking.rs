@@ -1,4 +1,5 @@
-//! Low-speed off-tracking vs the exact kinematic formula; high-speed sign change near U0 (§9 #3, #5).
+//! Low-speed off-tracking vs the exact kinematic formula; high-speed sign change near U0
+//! (docs/design/vehicle-physics.md §9 #3, #5).
 
 mod common;
 

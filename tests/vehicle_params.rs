@@ -1,4 +1,5 @@
-//! Vehicle files: loading, validation errors naming the field, derived statics (§8.2).
+//! Vehicle files: loading, validation errors naming the field, derived statics
+//! (docs/design/vehicle-physics.md §8.2).
 
 mod common;
 
@@ -17,8 +18,9 @@ fn shipped_files_load_and_the_combination_reuses_the_tractor() {
 }
 
 #[test]
-fn coupled_static_loads_match_design_note() {
-    // vehicle-physics.md §8.2: kingpin 4207 kg; axles 5561 / 6247 / 5293 kg (the note rounds: sum 17101).
+fn coupled_static_loads_match_the_vehicle_physics_doc() {
+    // docs/design/vehicle-physics.md §8.2: kingpin 4207 kg; axles 5561 / 6247 / 5293 kg (the table
+    // rounds: sum 17101).
     let l = common::combination().static_loads();
     let kg = |n: f64| n / 9.81;
     assert!((kg(l.kingpin_n.unwrap()) - 4207.0).abs() < 1.0);
@@ -28,8 +30,9 @@ fn coupled_static_loads_match_design_note() {
 }
 
 #[test]
-fn linear_constants_match_design_note() {
-    // §8.2: axle C 315 / 370 / 307 kN/rad; K = 7.86e-4 rad/(m/s²); K_Γ = −3.5e−4.
+fn linear_constants_match_the_vehicle_physics_doc() {
+    // docs/design/vehicle-physics.md §8.2: axle C 315 / 370 / 307 kN/rad; K = 7.86e-4 rad/(m/s²);
+    // K_Γ = −3.5e−4.
     let lc = common::combination().linear_constants().unwrap();
     assert!((lc.steer_cornering_n_per_rad / 1e3 - 315.0).abs() < 2.0);
     assert!((lc.drive_cornering_n_per_rad / 1e3 - 370.0).abs() < 2.0);

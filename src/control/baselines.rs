@@ -1,6 +1,6 @@
-//! Baseline controllers (controller.md §12): fixed and Autoware-style adaptive pure pursuit at
-//! the rear axle, Stanley at the steer axle. Same localisation and output saturations as the
-//! clothoid controller.
+//! Baseline controllers (docs/design/controller.md §12): fixed and Autoware-style adaptive pure
+//! pursuit at the rear axle, Stanley at the steer axle. Same localisation and output saturations as
+//! the clothoid controller.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,7 +15,8 @@ use crate::road::Projection;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PurePursuitConfig {
-    /// L_d, 12 m: middle of the straight range, deliberately fixed (§12 [ENG]).
+    /// L_d, 12 m: middle of the straight range, deliberately fixed
+    /// (docs/design/controller.md §12 [ENG]).
     pub lookahead_m: f64,
     pub limits: SteerLimits,
 }
@@ -36,7 +37,8 @@ impl PurePursuitConfig {
     }
 }
 
-/// Autoware-style adaptive pure pursuit (`autoware_pure_pursuit` defaults, §12).
+/// Autoware-style adaptive pure pursuit (`autoware_pure_pursuit` defaults,
+/// docs/design/controller.md §12).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptivePurePursuitConfig {
@@ -103,9 +105,10 @@ impl AdaptivePurePursuitConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StanleyConfig {
-    /// k, 0.5 1/s (PythonRobotics `stanley_controller.py`); tune in 0.3–3 (§12).
+    /// k, 0.5 1/s (PythonRobotics `stanley_controller.py`); tune in 0.3–3
+    /// (docs/design/controller.md §12).
     pub k_per_s: f64,
-    /// k_s softening speed, 1 m/s (§12 [ENG]).
+    /// k_s softening speed, 1 m/s (docs/design/controller.md §12 [ENG]).
     pub k_s_mps: f64,
     pub limits: SteerLimits,
 }

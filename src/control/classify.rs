@@ -1,5 +1,5 @@
-//! Segment classification by polynomial curvature estimation (controller.md §4): online over
-//! the window ahead of the vehicle, and offline along the whole route for boundaries and the
+//! Segment classification by polynomial curvature estimation (docs/design/controller.md §4): online
+//! over the window ahead of the vehicle, and offline along the whole route for boundaries and the
 //! next class.
 
 use serde::{Deserialize, Serialize};
@@ -65,27 +65,32 @@ impl ClassRanges {
     }
 }
 
-/// Classification parameters (controller.md §4, §10).
+/// Classification parameters (docs/design/controller.md §4, §10).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClassificationConfig {
-    /// Off: one lookahead range from the fallback law (§3.4), no classes (ablation).
+    /// Off: one lookahead range from the fallback law (docs/design/controller.md §3.3), no classes
+    /// (ablation).
     pub enabled: bool,
-    /// κ1: below it a segment is straight, 0.0007 1/m (R > 1430 m) (§4 [ENG]).
+    /// κ1: below it a segment is straight, 0.0007 1/m (R > 1430 m)
+    /// (docs/design/controller.md §4 [ENG]).
     pub kappa_straight_1pm: f64,
-    /// κ2: at or above it a segment is tight, 0.0025 1/m (R ≤ 400 m) (§4 [ENG]).
+    /// κ2: at or above it a segment is tight, 0.0025 1/m (R ≤ 400 m)
+    /// (docs/design/controller.md §4 [ENG]).
     pub kappa_tight_1pm: f64,
-    /// Relative hysteresis on both thresholds, 0.15 (§4 [ENG]).
+    /// Relative hysteresis on both thresholds, 0.15 (docs/design/controller.md §4 [ENG]).
     pub hysteresis: f64,
-    /// Minimum time in a class before the next change, 0.5 s (§4 [ENG]).
+    /// Minimum time in a class before the next change, 0.5 s (docs/design/controller.md §4 [ENG]).
     pub dwell_s: f64,
-    /// Window length W = max(window_min_m, window_time_s·v): 40 m (§4 [ENG]).
+    /// Window length W = max(window_min_m, window_time_s·v): 40 m
+    /// (docs/design/controller.md §4 [ENG]).
     pub window_min_m: f64,
-    /// 3 s (§4 [ENG]).
+    /// 3 s (docs/design/controller.md §4 [ENG]).
     pub window_time_s: f64,
-    /// Fit point spacing, 1 m (§4 [ENG]).
+    /// Fit point spacing, 1 m (docs/design/controller.md §4 [ENG]).
     pub fit_spacing_m: f64,
-    /// Fit a quintic instead of a cubic above this heading change in a window, 30° (§4 [ENG]).
+    /// Fit a quintic instead of a cubic above this heading change in a window, 30°
+    /// (docs/design/controller.md §4 [ENG]).
     pub quintic_above_rad: f64,
     /// Chain a new window when the heading change reaches this, 60° [ENG]: keeps y(x) single-valued on hairpins.
     pub chain_above_rad: f64,
@@ -93,7 +98,8 @@ pub struct ClassificationConfig {
     pub offline_window_m: f64,
     /// Offline labels: station step, 2 m [ENG].
     pub offline_step_m: f64,
-    /// Use the offline labels for the next class and its boundary (proactive lookahead, §4.5).
+    /// Use the offline labels for the next class and its boundary (proactive lookahead,
+    /// docs/design/controller.md §4.5).
     pub precompute: bool,
     pub ranges: ClassRanges,
 }

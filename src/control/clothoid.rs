@@ -1,6 +1,6 @@
 //! Clothoid arcs from the tracking point: κ(σ) = κ0 + c·σ, integrated with Gauss–Legendre
-//! (generalised Fresnel integrals, controller.md §1), and the R1 solve of (c, S) that lands on
-//! a lookahead point (§3.1).
+//! (generalised Fresnel integrals, docs/design/controller.md §1), and the R1 solve of (c, S) that
+//! lands on a lookahead point (docs/design/controller.md §3.1).
 
 use nalgebra::{Point2, Vector2};
 
@@ -162,13 +162,13 @@ pub struct ClothoidSolution {
     pub converged: bool,
 }
 
-/// Stop tolerance on the end-point error (§3.1).
+/// Stop tolerance on the end-point error (docs/design/controller.md §3.1).
 pub const R1_TOLERANCE_M: f64 = 1e-6;
-/// Iteration budget (§3.1).
+/// Iteration budget (docs/design/controller.md §3.1).
 pub const R1_MAX_ITERATIONS: usize = 10;
 /// Largest heading change anywhere along an R1 plan, rad. A lookahead point within 15 m of a
 /// highway vehicle never needs a half turn; an iterate that winds further is diverging, and
-/// the solve stops there as not converged (§3.1 [ENG]).
+/// the solve stops there as not converged (docs/design/controller.md §3.1 [ENG]).
 pub const R1_MAX_TURN_RAD: f64 = std::f64::consts::PI;
 /// Panel cap of the end-point quadrature (4 rad of turning per panel covers R1_MAX_TURN_RAD).
 const MAX_PANELS: usize = 16;

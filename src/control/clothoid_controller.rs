@@ -1,5 +1,5 @@
-//! The clothoid adaptive-lookahead controller (controller.md §2–§9, R1 reconstruction), with
-//! every enhancement switchable for ablations.
+//! The clothoid adaptive-lookahead controller (docs/design/controller.md §2–§9, R1 reconstruction),
+//! with every enhancement switchable for ablations.
 
 use std::sync::Arc;
 
@@ -15,34 +15,36 @@ use super::{
 };
 use crate::road::wrap_angle;
 
-/// Where the plan's start curvature κ0 comes from (§3.1).
+/// Where the plan's start curvature κ0 comes from (docs/design/controller.md §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Kappa0Source {
     /// The previous commanded curvature (f_P⁻¹(δ_meas) on the first step): κ_{k+1} = κ_k + c·v·τ_p,
-    /// the curvature-rate law of §3.3. Default [ENG]: taking κ0 from δ_meas and then lead-filtering
-    /// δ closes a positive loop around the steer actuator, unstable for actuator lag < τ_z − τ_p.
-    /// Measured (kinematic plant, 0.1 s lag, 1 m offset at 25 m/s): this source 0.04 m
-    /// overshoot; `yaw_rate` or `measured_steer` with τ_p = 0.1 s and the lead off, 2.7 m.
+    /// the curvature-rate law of docs/design/controller.md §3.2. Default [ENG]: taking κ0 from
+    /// δ_meas and then lead-filtering δ closes a positive loop around the steer actuator, unstable
+    /// for actuator lag < τ_z − τ_p. Measured (kinematic plant, 0.1 s lag, 1 m offset at 25 m/s):
+    /// this source 0.04 m overshoot; `yaw_rate` or `measured_steer` with τ_p = 0.1 s and the lead
+    /// off, 2.7 m.
     #[default]
     Commanded,
-    /// f_P⁻¹(v, δ_meas) through the curvature map (§3.1 first option).
+    /// f_P⁻¹(v, δ_meas) through the curvature map (docs/design/controller.md §3.1 first option).
     MeasuredSteer,
-    /// r/v above 2 m/s, f_P⁻¹(v, δ_meas) below (§3.1 second option).
+    /// r/v above 2 m/s, f_P⁻¹(v, δ_meas) below (docs/design/controller.md §3.1 second option).
     YawRate,
 }
 
-/// §3.4 fallback lookahead, used when classification is off: clamp(offset + gain·v, min, max).
+/// docs/design/controller.md §3.3 fallback lookahead, used when classification is off:
+/// clamp(offset + gain·v, min, max).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FallbackLookahead {
-    /// 4 m (§3.4 [ENG]).
+    /// 4 m (docs/design/controller.md §3.3 [ENG]).
     pub offset_m: f64,
-    /// 0.35 s (§3.4 [ENG]).
+    /// 0.35 s (docs/design/controller.md §3.3 [ENG]).
     pub gain_s: f64,
-    /// 6 m (§3.4 [ENG]).
+    /// 6 m (docs/design/controller.md §3.3 [ENG]).
     pub min_m: f64,
-    /// 13 m (§3.4 [ENG]).
+    /// 13 m (docs/design/controller.md §3.3 [ENG]).
     pub max_m: f64,
 }
 
@@ -63,11 +65,11 @@ impl FallbackLookahead {
     }
 }
 
-/// Candidate lookaheads around L_d (§2 step 4).
+/// Candidate lookaheads around L_d (docs/design/controller.md §2 step 4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CandidateConfig {
-    /// Offsets added to L_d, m; {−0.5, −0.25, 0, 0.25, 0.5} (§2 [ENG]).
+    /// Offsets added to L_d, m; {−0.5, −0.25, 0, 0.25, 0.5} (docs/design/controller.md §2 [ENG]).
     pub offsets_m: Vec<f64>,
 }
 
@@ -79,12 +81,12 @@ impl Default for CandidateConfig {
     }
 }
 
-/// Tangential check (§6).
+/// Tangential check (docs/design/controller.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TangentialCheckConfig {
     pub enabled: bool,
-    /// θ_tol, 3° = 0.052 rad (§6 [ENG]).
+    /// θ_tol, 3° = 0.052 rad (docs/design/controller.md §6 [ENG]).
     pub tolerance_rad: f64,
 }
 
@@ -97,14 +99,14 @@ impl Default for TangentialCheckConfig {
     }
 }
 
-/// Fréchet criterion (§6).
+/// Fréchet criterion (docs/design/controller.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FrechetConfig {
     pub enabled: bool,
-    /// Resampling step Δ of both curves, 0.25 m (§6 [ENG]).
+    /// Resampling step Δ of both curves, 0.25 m (docs/design/controller.md §6 [ENG]).
     pub step_m: f64,
-    /// ε_F: reject when δ_dF − |e| exceeds it, 0.10 m (§6 [ENG]).
+    /// ε_F: reject when δ_dF − |e| exceeds it, 0.10 m (docs/design/controller.md §6 [ENG]).
     pub max_excess_m: f64,
 }
 
@@ -118,7 +120,8 @@ impl Default for FrechetConfig {
     }
 }
 
-/// Candidate ranking J = w_F·E_F + w_θ·Δθ + w_L·|L_i − L_prev| (§6 [ENG]).
+/// Candidate ranking J = w_F·E_F + w_θ·Δθ + w_L·|L_i − L_prev|
+/// (docs/design/controller.md §6 [ENG]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RankingWeights {
@@ -140,16 +143,16 @@ impl Default for RankingWeights {
     }
 }
 
-/// Lead filter on δ (§8).
+/// Lead filter on δ (docs/design/controller.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeadConfig {
     pub enabled: bool,
-    /// τ_z, 0.20 s (§8 [ENG]).
+    /// τ_z, 0.20 s (docs/design/controller.md §8 [ENG]).
     pub tau_zero_s: f64,
-    /// τ_p, 0.05 s (§8 [ENG]).
+    /// τ_p, 0.05 s (docs/design/controller.md §8 [ENG]).
     pub tau_pole_s: f64,
-    /// K, 1 (§8 [ENG]).
+    /// K, 1 (docs/design/controller.md §8 [ENG]).
     pub gain: f64,
 }
 
@@ -164,13 +167,14 @@ impl Default for LeadConfig {
     }
 }
 
-/// Bounds on the plan itself (§9).
+/// Bounds on the plan itself (docs/design/controller.md §9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClothoidLimits {
-    /// j_max in |c| ≤ j_max/v³, 5 m/s³ (§9 [ENG]).
+    /// j_max in |c| ≤ j_max/v³, 5 m/s³ (docs/design/controller.md §9 [ENG]).
     pub jerk_max_mps3: f64,
-    /// a_y,max in |κ0 + c·S| ≤ a_y,max/v², 0.5 g (§9, the paper's envelope [PUB]).
+    /// a_y,max in |κ0 + c·S| ≤ a_y,max/v², 0.5 g (docs/design/controller.md §9, the paper's
+    /// envelope [PUB]).
     pub lat_accel_max_mps2: f64,
     /// Correction budget [ENG]: the commanded curvature (and with it the curvature state of
     /// the R1 recursion, its anti-windup) stays within a_corr/v² of the path curvature between
@@ -192,7 +196,8 @@ impl Default for ClothoidLimits {
     }
 }
 
-/// Clothoid controller configuration; omitted fields take the controller.md §10 defaults.
+/// Clothoid controller configuration; omitted fields take the docs/design/controller.md §10
+/// defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClothoidConfig {
@@ -443,8 +448,9 @@ impl ClothoidController {
         })
     }
 
-    /// Lookahead L_d and the range candidates are clipped to (§4–5, or §3.4 without classes),
-    /// raised to the preview-time floor.
+    /// Lookahead L_d and the range candidates are clipped to: the class range
+    /// (docs/design/controller.md §4–§5) or, without classes, the fallback range
+    /// (docs/design/controller.md §3.3); raised to the preview-time floor.
     fn lookahead(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
         let (l_d, (lo, hi)) = self.lookahead_in_range(obs, s_c, cte_m);
         let floor = self.cfg.min_lookahead_time_s * obs.speed_mps.abs();
@@ -548,9 +554,9 @@ impl ClothoidController {
             reject(self, RejectReason::NoConvergence);
             return None;
         };
-        // The checks judge the plan that lands on the candidate point; the §9 bounds then
-        // saturate what is commanded (a saturated plan misses the point, so its end tangent
-        // says nothing about the path there).
+        // The checks judge the plan that lands on the candidate point; the
+        // docs/design/controller.md §9 bounds then saturate what is commanded (a saturated plan
+        // misses the point, so its end tangent says nothing about the path there).
         let geo = sol.clothoid;
         let s_len = geo.length_m;
         let c_lo = ((-kappa_end_max - kappa0) / s_len).max(-sharpness_max);

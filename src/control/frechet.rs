@@ -1,5 +1,5 @@
 //! Discrete Fréchet distance (Eiter–Mannila), as an iterative table with one reusable row
-//! (controller.md §6): no recursion, no per-call allocation once warmed up.
+//! (docs/design/controller.md §6): no recursion, no per-call allocation once warmed up.
 
 use nalgebra::Point2;
 

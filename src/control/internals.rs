@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-/// Trajectory segment class of the road ahead (controller.md §4).
+/// Trajectory segment class of the road ahead (docs/design/controller.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentClass {

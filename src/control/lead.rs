@@ -1,5 +1,5 @@
 //! Lead filter C(s) = K·(τ_z·s + 1)/(τ_p·s + 1) discretised with Tustin at T_s
-//! (controller.md §8). Applied to the road-wheel angle.
+//! (docs/design/controller.md §8). Applied to the road-wheel angle.
 
 /// Tustin lead filter state.
 #[derive(Debug, Clone)]

@@ -1,11 +1,12 @@
-//! Dual-adaptive lookahead rate control (controller.md §5): a CTE-driven target and rate inside
-//! the class range, plus a proactive blend toward the next (tighter) class before its boundary.
+//! Dual-adaptive lookahead rate control (docs/design/controller.md §5): a CTE-driven target and
+//! rate inside the class range, plus a proactive blend toward the next (tighter) class before its
+//! boundary.
 
 use serde::{Deserialize, Serialize};
 
 use super::{ClassRanges, ControlError, SegmentClass, non_negative, positive};
 
-/// Rate-control parameters (§5, §10).
+/// Rate-control parameters (docs/design/controller.md §5, §10).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RateControlConfig {
@@ -13,13 +14,14 @@ pub struct RateControlConfig {
     pub enabled: bool,
     /// Off: reactive (CTE) part only, no anticipation of the next class.
     pub proactive: bool,
-    /// CTE at which the reactive target reaches the bottom of the range, 0.20 m (§5 [ENG]).
+    /// CTE at which the reactive target reaches the bottom of the range, 0.20 m
+    /// (docs/design/controller.md §5 [ENG]).
     pub e_sat_m: f64,
-    /// Base rate r0, 0.5 m/s (§5 [ENG]).
+    /// Base rate r0, 0.5 m/s (docs/design/controller.md §5 [ENG]).
     pub r0_mps: f64,
-    /// CTE rate gain k_e, 1 (§5 [ENG]).
+    /// CTE rate gain k_e, 1 (docs/design/controller.md §5 [ENG]).
     pub k_e: f64,
-    /// Proactive horizon T_pro, 2.0 s (§5 [ENG]).
+    /// Proactive horizon T_pro, 2.0 s (docs/design/controller.md §5 [ENG]).
     pub t_pro_s: f64,
 }
 

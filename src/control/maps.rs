@@ -1,5 +1,5 @@
-//! Curvature-to-steer maps f_P(v, κ) per tracking point (controller.md §7). The kinematic and
-//! understeer maps live here; the empirical LUT (src/lut) implements the same trait.
+//! Curvature-to-steer maps f_P(v, κ) per tracking point (docs/design/controller.md §7). The
+//! kinematic and understeer maps live here; the empirical LUT (src/lut) implements the same trait.
 
 use serde::{Deserialize, Serialize};
 
@@ -22,16 +22,19 @@ pub trait CurvatureToSteer: Send + Sync {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CurvatureMapConfig {
-    /// Low-speed kinematics (Ackermann, no slip) at the tracking point (§7.1 option 1).
+    /// Low-speed kinematics (Ackermann, no slip) at the tracking point
+    /// (docs/design/controller.md §7.1 option 1).
     #[default]
     Kinematic,
-    /// Steady-state single track δ = δ_kin + K_us·v²·κ_rear (§7.1 option 2).
+    /// Steady-state single track δ = δ_kin + K_us·v²·κ_rear (docs/design/controller.md §7.1
+    /// option 2).
     Understeer {
         /// Understeer gradient K_us in s² (rad per (m/s²) of lateral acceleration); from the
         /// vehicle model (no published value; ≥ 0).
         understeer_gradient_s2: f64,
     },
-    /// The empirical LUT passed to `ControllerConfig::build` (§7.1 option 3 [PUB]).
+    /// The empirical LUT passed to `ControllerConfig::build` (docs/design/controller.md §7.1 option
+    /// 3 [PUB]).
     Lut,
 }
 

@@ -1,7 +1,7 @@
 //! Lateral controllers (clothoid with the paper's enhancements, pure pursuit, Stanley) and
 //! longitudinal speed control. Every controller runs at the controller rate (10 ms), localises
 //! with [`Road::project`] in a window around its previous station, and returns a road-wheel
-//! steer command that has passed the shared saturations (controller.md §9).
+//! steer command that has passed the shared saturations (docs/design/controller.md §9).
 
 mod baselines;
 mod classify;
@@ -40,7 +40,7 @@ pub use lead::LeadFilter;
 pub use lookahead::{LookaheadRateControl, RateControlConfig, RateStep};
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
 
-/// Controller period T_s (controller.md §0, [PUB] 100 Hz).
+/// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
 pub const CONTROL_PERIOD_S: f64 = 0.01;
 
 /// What went wrong building or running a controller, naming the field at fault.
@@ -61,7 +61,7 @@ pub(crate) fn invalid(field: &str, message: impl Into<String>) -> ControlError {
     }
 }
 
-/// Which vehicle point the controller tracks (controller.md §7.2). The sim computes the
+/// Which vehicle point the controller tracks (docs/design/controller.md §7.2). The sim computes the
 /// point's position and course; the controller picks the matching curvature-to-steer map.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
@@ -70,7 +70,7 @@ pub enum TrackingPoint {
     #[default]
     SteerAxle,
     /// Tractor rear (drive) axle centre: the base controller's and pure pursuit's point.
-    /// (Addition to contracts.md: the sim reads it as `VehicleState::drive_axle`.)
+    /// The sim reads it as `VehicleState::drive_axle`.
     RearAxle,
     /// Any point on the tractor centreline, `behind_steer_axle_m` behind the steer axle
     /// (negative = ahead of it, up to the front overhang).
@@ -185,13 +185,14 @@ pub trait LateralController: Send {
     fn name(&self) -> &str;
 }
 
-/// Output saturations shared by every controller (controller.md §9).
+/// Output saturations shared by every controller (docs/design/controller.md §9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SteerLimits {
-    /// |δ| bound, rad; 0.55 rad from the CommonRoad truck set (§9 [ENG]).
+    /// |δ| bound, rad; 0.55 rad from the CommonRoad truck set (docs/design/controller.md §9 [ENG]).
     pub max_steer_rad: f64,
-    /// |δ̇| bound applied by the controller after the lead filter, rad/s; 0.35 (§9 [ENG]).
+    /// |δ̇| bound applied by the controller after the lead filter, rad/s; 0.35
+    /// (docs/design/controller.md §9 [ENG]).
     pub max_steer_rate_radps: f64,
 }
 
@@ -247,14 +248,15 @@ impl SteerSaturation {
     }
 }
 
-/// Windowed localisation shared by every controller (controller.md §2 step 1).
+/// Windowed localisation shared by every controller (docs/design/controller.md §2 step 1).
 #[derive(Debug, Clone)]
 pub(crate) struct Localiser {
     window_m: f64,
     s_prev_m: Option<f64>,
 }
 
-/// Half-width of the projection window around the previous station, 20 m (§2 [ENG]).
+/// Half-width of the projection window around the previous station, 20 m
+/// (docs/design/controller.md §2 [ENG]).
 pub const LOCALISATION_WINDOW_M: f64 = 20.0;
 
 impl Localiser {

@@ -1,4 +1,5 @@
-//! `lut build`: the steady-state runs (controller.md §7.3 item 2) and their circle fits (item 3).
+//! `lut build`: the steady-state runs (docs/design/controller.md §7.3 item 2) and their circle fits
+//! (item 3).
 //!
 //! Each cell: the plant starts at the cell speed heading +x on the flat pad, runs straight for
 //! `settle_s`, ramps the steer command to δ over `ramp_s`, and holds it with the project's speed
@@ -183,7 +184,8 @@ struct Run {
 }
 
 /// A conservative steady radius bound for sizing the pad: kinematic radius grown by an
-/// understeer 2.5× the baseline tractor's (vehicle-physics.md §8.2, K = 7.9e-4 rad/(m/s²)).
+/// understeer 2.5× the baseline tractor's (docs/design/vehicle-physics.md §8.2, K = 7.9e-4
+/// rad/(m/s²)).
 fn radius_bound_m(wheelbase_m: f64, speed_mps: f64, steer_rad: f64) -> f64 {
     (wheelbase_m + 2e-3 * speed_mps * speed_mps) / steer_rad.abs().sin().max(1e-6)
 }

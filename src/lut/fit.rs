@@ -1,4 +1,4 @@
-//! Circle fits for steady-state paths (controller.md §7.3 item 3).
+//! Circle fits for steady-state paths (docs/design/controller.md §7.3 item 3).
 //!
 //! All fits centre the data first (subtract the mean): paths of radius 10²–10³ m sit far from
 //! the origin, and the algebraic fits square the coordinates. The geometric Levenberg–Marquardt

@@ -1,5 +1,6 @@
-//! The runtime map (controller.md §7.3 items 4–5): (tracking point, speed, desired curvature) →
-//! road-wheel steer, by interpolation over the monotone part of each measured speed curve.
+//! The runtime map (docs/design/controller.md §7.3 items 4–5): (tracking point, speed, desired
+//! curvature) → road-wheel steer, by interpolation over the monotone part of each measured speed
+//! curve.
 //!
 //! Per point and speed row the trusted cells, prefixed by the origin (odd symmetry), form a
 //! piecewise-linear curve δ(|κ|) on its native knots (no resampling, so the small curvatures of

@@ -1,5 +1,5 @@
-//! Curvature-to-steer lookup tables per tracking point (seed paper §b and its Figure 5;
-//! controller.md §7.3).
+//! Curvature-to-steer lookup tables per tracking point (seed paper section 2.3 b and its Figure 5;
+//! docs/design/controller.md §7.3).
 //!
 //! The tables are measured on the project's own plant: for each (speed, road-wheel steer) cell the
 //! vehicle is driven on the flat pad at constant speed (closed-loop speed controller) and constant

@@ -18,7 +18,7 @@ const PANELS: [(&str, &str); 5] = [
     ("trailer_axle", "(e) trailer axle"),
 ];
 
-/// Curvature axis limit: the controller's κ range (controller.md §7.3 item 4).
+/// Curvature axis limit: the controller's κ range (docs/design/controller.md §7.3 item 4).
 const MAX_CURVATURE_1PM: f64 = 0.03;
 
 /// Render `table` to a PNG (written to a temp file beside `out`, then renamed).

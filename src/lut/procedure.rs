@@ -1,4 +1,5 @@
-//! The steady-state run procedure and the build grid (controller.md §7.3), with their defaults.
+//! The steady-state run procedure and the build grid (docs/design/controller.md §7.3), with their
+//! defaults.
 
 use serde::{Deserialize, Serialize};
 
@@ -8,37 +9,44 @@ use super::LutError;
 pub const G_MPS2: f64 = 9.80665;
 
 /// How each constant-speed, constant-steer cell is run and judged. Stored in the table so a cell
-/// can be rebuilt exactly; every default is from controller.md §7.3 unless said otherwise.
+/// can be rebuilt exactly; every default is from docs/design/controller.md §7.3 unless said
+/// otherwise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Procedure {
     /// Straight running at the cell speed before the ramp (suspension settles, speed control
     /// locks on; the plant starts at speed); 2 s [ENG].
     pub settle_s: f64,
-    /// Steer ramp from 0 to the cell's angle; 1 s (§7.3 item 2).
+    /// Steer ramp from 0 to the cell's angle; 1 s (docs/design/controller.md §7.3 item 2).
     pub ramp_s: f64,
-    /// Minimum hold after the ramp before steady state may be declared; 15 s (§7.3).
+    /// Minimum hold after the ramp before steady state may be declared; 15 s
+    /// (docs/design/controller.md §7.3).
     pub min_hold_s: f64,
-    /// Window over which the yaw-rate change is measured; 2 s (§7.3).
+    /// Window over which the yaw-rate change is measured; 2 s (docs/design/controller.md §7.3).
     pub steady_window_s: f64,
-    /// Yaw-rate change allowed over the window (tractor and trailer); 0.1 °/s (§7.3).
+    /// Yaw-rate change allowed over the window (tractor and trailer); 0.1 °/s
+    /// (docs/design/controller.md §7.3).
     pub steady_yaw_rate_change_radps: f64,
     /// Give up waiting for steady state this long after the ramp, flag the cell unconverged and
     /// log anyway; 60 s [ENG: 4× the minimum hold].
     pub timeout_s: f64,
-    /// Log until the tractor has turned this far; 60° (§7.3).
+    /// Log until the tractor has turned this far; 60° (docs/design/controller.md §7.3).
     pub log_arc_rad: f64,
     /// ... or for this long, whichever comes first: large radii would need minutes for 60°.
     /// 20 s [ENG: ≥ 55 m of path at 10 km/h; noise-free plant data fit a short arc well, and the
     /// r/|v_P| cross-check guards the result].
     pub log_max_s: f64,
-    /// Path sampling interval; 0.01 s (≥ 10 Hz, §7.3; the controller rate).
+    /// Path sampling interval; 0.01 s (≥ 10 Hz, docs/design/controller.md §7.3; the controller
+    /// rate).
     pub sample_dt_s: f64,
-    /// Reject a point's fit above this RMS radial residual; 0.02 m (§7.3 item 3).
+    /// Reject a point's fit above this RMS radial residual; 0.02 m (docs/design/controller.md §7.3
+    /// item 3).
     pub max_rms_residual_m: f64,
-    /// Flag a point whose fit and r/|v_P| differ by more than this fraction; 0.01 (§7.3 item 3).
+    /// Flag a point whose fit and r/|v_P| differ by more than this fraction; 0.01
+    /// (docs/design/controller.md §7.3 item 3).
     pub max_crosscheck_rel: f64,
-    /// Steady lateral acceleration envelope; 0.5 g (§7.3, the paper's observed envelope).
+    /// Steady lateral acceleration envelope; 0.5 g (docs/design/controller.md §7.3, the paper's
+    /// observed envelope).
     pub friction_limit_mps2: f64,
 }
 
@@ -61,14 +69,15 @@ impl Default for Procedure {
     }
 }
 
-/// Default speeds: 10–100 km/h every 10, plus the paper's 75 and 89 km/h (§7.3).
+/// Default speeds: 10–100 km/h every 10, plus the paper's 75 and 89 km/h
+/// (docs/design/controller.md §7.3).
 pub const DEFAULT_SPEEDS_KMH: [f64; 12] = [
     10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 75.0, 80.0, 89.0, 90.0, 100.0,
 ];
 
-/// Default road-wheel steer (positive side), denser near zero: the §7.3 list 0.1–8° extended to
-/// 12, 16, 20° for low speeds, where 0.5 g is beyond 8°. 20° keeps the semitrailer's kinematic
-/// steady state well inside jack-knife (R_hitch ≈ 9.6 m > L2 = 7 m).
+/// Default road-wheel steer (positive side), denser near zero: the docs/design/controller.md §7.3
+/// list 0.1–8° extended to 12, 16, 20° for low speeds, where 0.5 g is beyond 8°. 20° keeps the
+/// semitrailer's kinematic steady state well inside jack-knife (R_hitch ≈ 9.6 m > L2 = 7 m).
 pub const DEFAULT_STEER_DEG: [f64; 14] = [
     0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 20.0,
 ];

@@ -33,11 +33,11 @@ pub struct LutTable {
     /// SHA-256 (hex) of the resolved vehicle parameters as JSON: also covers a referenced
     /// `tractor_file`, which the file hash cannot see.
     pub params_sha256: String,
-    /// Physics tick of the plant the cells ran on (vehicle-physics.md §2.3).
+    /// Physics tick of the plant the cells ran on (docs/design/vehicle-physics.md §2.3).
     pub physics_dt_s: f64,
     /// The plant configuration used, as serialised by the vehicle module.
     pub plant_config: serde_json::Value,
-    /// Run procedure and acceptance thresholds (controller.md §7.3).
+    /// Run procedure and acceptance thresholds (docs/design/controller.md §7.3).
     pub procedure: Procedure,
     /// The command that rebuilds this file.
     pub command: String,
@@ -155,8 +155,8 @@ impl Cell {
         !self.flags.contains(&CellFlag::Unconverged) && !self.flags.contains(&CellFlag::Diverged)
     }
 
-    /// The curvature of point `index` if the run is steady and the fit is a circle. A
-    /// cross-check disagreement is flagged but does not reject the fit (controller.md §7.3 item 3:
+    /// The curvature of point `index` if the run is steady and the fit is a circle. A cross-check
+    /// disagreement is flagged but does not reject the fit (docs/design/controller.md §7.3 item 3:
     /// reject on the residual, flag on the cross-check).
     pub fn trusted_curvature(&self, index: usize) -> Option<f64> {
         let p = self.points.get(index)?;

@@ -1,7 +1,7 @@
 //! Metrics computed from a finished [`Trace`]: cross-track error per point, steering, lateral
-//! dynamics, lookahead behaviour, events. Definitions follow published-results.md §5: CTE is the
-//! signed lateral distance of each point from its own closest-point projection on the reference
-//! path; statistics exclude the first [`MetricsConfig::settle_s`] seconds.
+//! dynamics, lookahead behaviour, events. Definitions follow docs/design/published-results.md §5:
+//! CTE is the signed lateral distance of each point from its own closest-point projection on the
+//! reference path; statistics exclude the first [`MetricsConfig::settle_s`] seconds.
 //!
 //! Timing quantities (controller compute time, real-time factor) are kept in [`Timing`], apart
 //! from the deterministic metrics, so results files can be compared byte for byte.
@@ -24,7 +24,8 @@ const G_MPS2: f64 = 9.81;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MetricsConfig {
-    /// Start-up transient excluded from statistics, s. Default 5 s (published-results.md §5.3).
+    /// Start-up transient excluded from statistics, s. Default 5 s
+    /// (docs/design/published-results.md §5.3).
     #[serde(default = "default_settle_s")]
     pub settle_s: f64,
     /// Lane width for departure events, m (lane centred on the reference path). Default: the
@@ -94,7 +95,8 @@ pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
     sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
-/// Cross-track error statistics per reporting point (published-results.md codes in brackets).
+/// Cross-track error statistics per reporting point (docs/design/published-results.md codes in
+/// brackets).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CteMetrics {
     pub tracking_point: Stats,

@@ -30,7 +30,7 @@ pub const PLAN_RATE_HZ: f64 = 20.0;
 const ROAD_SAMPLE_M: f64 = 2.0;
 /// The centreline is split into strips this long, each coloured by its grade.
 const GRADE_STRIP_M: f64 = 20.0;
-/// Grade colour saturates here: the I-84 main grade is 5.4 % (roads.md §3.2).
+/// Grade colour saturates here: the I-84 main grade is 5.4 % (docs/design/roads.md §3.2).
 const GRADE_FULL_SCALE: f64 = 0.06;
 /// How long to wait for a TCP connection to a viewer before calling it unreachable.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(2);

@@ -1,7 +1,7 @@
 //! `report.md`: the tables a vehicle-dynamics researcher pastes into a paper — published vs
-//! simulated figures keyed by the IDs of published-results.md, full metrics per scenario, the
-//! tracking-point study and the controller comparison. Built from `results.json` alone, so
-//! merged shards report exactly like a single run.
+//! simulated figures keyed by the IDs of docs/design/published-results.md, full metrics per
+//! scenario, the tracking-point study and the controller comparison. Built from `results.json`
+//! alone, so merged shards report exactly like a single run.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

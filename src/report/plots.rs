@@ -204,8 +204,9 @@ pub fn plot_bars(
     render_bars(groups, title, y_label, &PALETTE, path, footer)
 }
 
-/// Published-vs-simulated RMS CTE bars keyed by the IDs of published-results.md (R-01…R-10);
-/// `ours = None` (not run) is drawn as "n/a". The ratio ours/paper is printed under each ID.
+/// Published-vs-simulated RMS CTE bars keyed by the IDs of docs/design/published-results.md
+/// (R-01…R-10); `ours = None` (not run) is drawn as "n/a". The ratio ours/paper is printed under
+/// each ID.
 pub fn plot_published_vs_simulated(
     rows: &[(String, f64, Option<f64>)],
     path: &Path,

@@ -3,7 +3,7 @@
 //!
 //! Frames: world x east, y north, z up. Heading is measured from east, counter-clockwise,
 //! unwrapped. Curvature + = left turn. Grade + = uphill in the direction of travel.
-//! Superelevation + = surface lower on the left (roads.md §2).
+//! Superelevation + = surface lower on the left (docs/design/roads.md §2).
 
 use nalgebra::{Point2, Point3, Vector2};
 
@@ -109,7 +109,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 impl Centreline {
     /// Dense spacing of the node table: 0.5 m, the controller's reference resolution
-    /// (controller.md §2, roads.md §2).
+    /// (docs/design/controller.md §2, docs/design/roads.md §2).
     pub const NODE_SPACING_M: f64 = 0.5;
 
     /// Build from nodes already on a uniform grid `s_i = s_0 + i·ds`. Use

@@ -1,4 +1,5 @@
-//! CSV road loaders: the shared roads layout (roads.md §2) and plain `x,y[,z]` / `lat,lon[,z]`.
+//! CSV road loaders: the shared roads layout (docs/design/roads.md §2) and plain `x,y[,z]` /
+//! `lat,lon[,z]`.
 
 use super::param::MAX_ROAD_LENGTH_M;
 use super::{Centreline, Node, RoadError};
@@ -184,13 +185,13 @@ pub(crate) fn load(file: &str, text: &str) -> Result<Centreline, RoadError> {
     }
 }
 
-/// The shared layout. Positions are integrated from `heading_rad` (cubic Hermite in s) and
-/// start at row 0; they then pass within mm of every row. Interpolating x, y themselves
-/// would not do: they are rounded to 0.01 m, and a spline forced through them puts that
-/// rounding into the heading (±3 mrad) and curvature (±0.04 m⁻¹, R ≈ 26 m on a 250 m
-/// curve). Curvature is dψ/ds of the same Hermite, so it agrees with the positions. The
-/// file's `curvature_1pm` column (a 40 m moving average on I-84, roads.md §2) is not used.
-/// z is a cubic Hermite with slope `grade`; grade and superelevation are linear.
+/// The shared layout. Positions are integrated from `heading_rad` (cubic Hermite in s) and start at
+/// row 0; they then pass within mm of every row. Interpolating x, y themselves would not do: they
+/// are rounded to 0.01 m, and a spline forced through them puts that rounding into the heading (±3
+/// mrad) and curvature (±0.04 m⁻¹, R ≈ 26 m on a 250 m curve). Curvature is dψ/ds of the same
+/// Hermite, so it agrees with the positions. The file's `curvature_1pm` column (a 40 m moving
+/// average on I-84, docs/design/roads.md §2) is not used. z is a cubic Hermite with slope `grade`;
+/// grade and superelevation are linear.
 fn load_shared(t: &Table) -> Result<Centreline, RoadError> {
     let s = t.column(&["s_m"])?;
     let x = t.column(&["x_east_m", "x_m"])?;
@@ -337,12 +338,14 @@ fn cubic_hermite(u: f64, h: f64, [p0, m0, p1, m1]: [f64; 4]) -> (f64, f64) {
     (value, d)
 }
 
-/// Mean Earth radius used by the shared files' equirectangular projection, m (roads.md §2).
+/// Mean Earth radius used by the shared files' equirectangular projection, m
+/// (docs/design/roads.md §2).
 const EARTH_RADIUS_M: f64 = 6_371_008.8;
-/// AASHTO-style superelevation of roads.md §3.2: e_max 8 %, R_min 293 m (55 mph design).
+/// AASHTO-style superelevation of docs/design/roads.md §3.2: e_max 8 %, R_min 293 m (55 mph
+/// design).
 const E_MAX: f64 = 0.08;
 const DESIGN_R_MIN_M: f64 = 293.0;
-/// Normal cross slope on tangents, draining right (roads.md §2).
+/// Normal cross slope on tangents, draining right (docs/design/roads.md §2).
 const NORMAL_CROWN: f64 = -0.02;
 
 /// e = sign(κ)·clamp(e_max·R_min·|κ|, 0.02, e_max) where |κ| > 1/3000 m⁻¹, else −0.02.
@@ -355,8 +358,9 @@ fn aashto_superelevation(kappa: f64) -> f64 {
 }
 
 /// Plain `x,y[,z]` or `lat,lon[,z]`: lat/lon projected equirectangular about the first point
-/// (roads.md §3.1); heading, curvature and grade from local least-squares cubic fits of
-/// x(s), y(s), z(s) over a window (see [`local_fit`]); superelevation by the §3.2 rule.
+/// (docs/design/roads.md §3.1); heading, curvature and grade from local least-squares cubic fits of
+/// x(s), y(s), z(s) over a window (see [`local_fit`]); superelevation by the
+/// docs/design/roads.md §3.2 rule.
 fn load_plain(t: &Table) -> Result<Centreline, RoadError> {
     let (x, y) = if t.find(&["lat", "lat_deg", "latitude"]).is_some() {
         let lat = t.column(&["lat", "lat_deg", "latitude"])?;

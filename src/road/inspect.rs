@@ -18,7 +18,7 @@ use super::{ProvenanceRecord, Road, RoadError};
 /// rounded to 0.01 m would give spikes up to 0.04 m⁻¹. For plain x, y files, κ comes from
 /// least-squares cubic fits over ±15 m. Parametric roads have exact κ. Consequence: on
 /// I-84 the value is the spline's own peak, slightly tighter than the file's 40 m moving
-/// average (roads.md §3.1 gives 253 m for the file).
+/// average (docs/design/roads.md §3.1 gives 253 m for the file).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RoadSummary {
     pub name: String,
@@ -129,8 +129,8 @@ pub fn open(file_or_name: &str) -> Result<Road, RoadError> {
     }
 }
 
-/// The dense centreline in the shared CSV layout (roads.md §2, `x_m`/`y_m` column names),
-/// one row per node; precise enough (0.1 mm, 1e-9 rad) to load back as the same road.
+/// The dense centreline in the shared CSV layout (docs/design/roads.md §2, `x_m`/`y_m` column
+/// names), one row per node; precise enough (0.1 mm, 1e-9 rad) to load back as the same road.
 pub fn centreline_csv(road: &Road) -> String {
     let mut out = String::from("s_m,x_m,y_m,heading_rad,curvature_1pm,grade,z_m,superelevation\n");
     for n in road.centreline.nodes() {

@@ -1,10 +1,10 @@
 //! Lane-change manoeuvre geometry: the ISO 3888-1 gates in Project Chrono's convention
-//! (roads.md §6) and the lateral-offset profiles the generators turn into centrelines.
+//! (docs/design/roads.md §6) and the lateral-offset profiles the generators turn into centrelines.
 
 use serde::Serialize;
 
 /// Width of a traffic cone's base, m; Chrono places cone centres half of it outside the
-/// lane limits (roads.md §6).
+/// lane limits (docs/design/roads.md §6).
 pub const CONE_BASE_M: f64 = 0.415;
 
 /// One gate of the course: a section between two cone lines, in the manoeuvre frame
@@ -36,8 +36,9 @@ impl Gate {
             .flat_map(|&x| [[x, yr], [x, yl]])
             .collect()
     }
-    /// True if a point (manoeuvre frame) is inside the gate's x range but outside its lines:
-    /// the project scoring rule counts any body corner doing this as a gate hit (roads.md §6).
+    /// True if a point (manoeuvre frame) is inside the gate's x range but outside its lines: the
+    /// project scoring rule counts any body corner doing this as a gate hit
+    /// (docs/design/roads.md §6).
     pub fn is_hit_by(&self, x_m: f64, y_m: f64) -> bool {
         (self.x_start_m..=self.x_end_m).contains(&x_m)
             && !(self.y_right_m..=self.y_left_m).contains(&y_m)
@@ -83,7 +84,7 @@ impl Iso3888Gates {
     }
 
     /// Centreline offset profile: hold the gate centres, quintic transitions over
-    /// sections 2 (15–45 m) and 4 (70–95 m) (the project's choice, roads.md §6).
+    /// sections 2 (15–45 m) and 4 (70–95 m) (the project's choice, docs/design/roads.md §6).
     pub fn profile(&self) -> OffsetProfile {
         let [g1, g3, g5] = self.gates;
         OffsetProfile {
@@ -123,7 +124,7 @@ pub struct OffsetProfile {
 
 impl OffsetProfile {
     /// FHWA 12-ft avoidance: y = 0 to 122 m (400 ft), quintic to 3.66 m (12 ft) by 183 m
-    /// (600 ft), held after (roads.md §7).
+    /// (600 ft), held after (docs/design/roads.md §7).
     pub fn fhwa_12ft() -> Self {
         Self {
             transitions: vec![Transition {

@@ -1,4 +1,4 @@
-//! The road surface as rapier trimesh tiles for the wheels' ray casts (roads.md §5).
+//! The road surface as rapier trimesh tiles for the wheels' ray casts (docs/design/roads.md §5).
 //!
 //! Cross-section rows at lateral offsets (lane lines plus shoulders, + left), vertex
 //! p = (x, y)_c + y·n, z = z_c − e·y. Rows are at most `station_spacing_m` apart and closer
@@ -23,13 +23,16 @@ pub struct MeshOptions {
     /// superelevation changes fast (the I-84 file steps e by 0.04 in 5 m). Default 0.5 mm,
     /// a quarter of the 2 mm ray-cast acceptance in issue #2.
     pub max_z_error_m: f64,
-    /// Lanes meshed on each side of the centreline. Default 2 (roads.md §5: ±3.6, ±7.2 m).
+    /// Lanes meshed on each side of the centreline. Default 2 (docs/design/roads.md §5.2: ±3.6,
+    /// ±7.2 m).
     pub lanes_each_side: usize,
     /// Paved shoulder outside the outer lane line on each side, m. Default 3 m (issue #2).
     pub shoulder_m: f64,
-    /// Length of one collider tile along s, m. Default 100 m (roads.md §5, vehicle-physics §3).
+    /// Length of one collider tile along s, m. Default 100 m (docs/design/roads.md §5.3,
+    /// docs/design/vehicle-physics.md §3).
     pub tile_length_m: f64,
-    /// Coulomb friction of the surface. Default 0.85, the paper's asphalt (roads.md §5).
+    /// Coulomb friction of the surface. Default 0.85, the paper's asphalt
+    /// (docs/design/roads.md §5.3).
     pub friction: f64,
 }
 

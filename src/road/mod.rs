@@ -79,7 +79,8 @@ pub enum RoadError {
 pub struct Road {
     pub name: String,
     pub centreline: Centreline,
-    /// Lane width used for scoring and for the mesh; default 3.6 m (12 ft, roads.md §5).
+    /// Lane width used for scoring and for the mesh; default 3.6 m (12 ft,
+    /// docs/design/roads.md §5.5).
     pub lane_width_m: f64,
     /// Lanes in the direction of travel; the centreline is the centre of the tracked lane.
     pub lane_count: usize,
@@ -88,7 +89,7 @@ pub struct Road {
 
 impl Road {
     pub const DEFAULT_LANE_WIDTH_M: f64 = 3.6;
-    /// Two lanes each way on both I-84 and I-5 (roads.md §3.2).
+    /// Two lanes each way on both I-84 and I-5 (docs/design/roads.md §3.2).
     pub const DEFAULT_LANE_COUNT: usize = 2;
 
     /// Load a `.csv` (the shared roads layout, or plain `x,y[,z]` / `lat,lon[,z]`) or a `.json`

@@ -1,5 +1,5 @@
 //! Parametric roads from JSON: element lists (straight / arc / clothoid spiral) and the
-//! manoeuvre generators of roads.md §6–8.
+//! manoeuvre generators of docs/design/roads.md §6–8.
 
 use serde::Deserialize;
 
@@ -19,17 +19,17 @@ pub struct RoadDescription {
     /// Default none: the road is labelled a user road with provenance not given.
     #[serde(default)]
     pub provenance: Option<ProvenanceRecord>,
-    /// Lane width, m. Default 3.6 m (12 ft, roads.md §5).
+    /// Lane width, m. Default 3.6 m (12 ft, docs/design/roads.md §5.5).
     #[serde(default = "default_lane_width_m")]
     pub lane_width_m: f64,
-    /// Lanes in the direction of travel. Default 2 (roads.md §3.2).
+    /// Lanes in the direction of travel. Default 2 (docs/design/roads.md §3.2).
     #[serde(default = "default_lane_count")]
     pub lane_count: usize,
     /// Rigid transform world_from_geometry applied to the generated alignment. Default identity.
     #[serde(default)]
     pub placement: Placement,
     /// Constant cross slope e (+ = left side lower). Default 0: test tracks are flat planes
-    /// (roads.md §5.4).
+    /// (docs/design/roads.md §5.4).
     #[serde(default)]
     pub superelevation: f64,
     /// The alignment.
@@ -73,9 +73,11 @@ pub enum Geometry {
         elements: Vec<Element>,
     },
     /// ISO 3888-1 double lane change, Chrono gate convention, quintic transitions
-    /// (roads.md §6; see [`Iso3888Gates`]). Frame: x = 0 at the section-1 entry, y left.
+    /// (docs/design/roads.md §6; see [`Iso3888Gates`]). Frame: x = 0 at the section-1 entry, y
+    /// left.
     Iso3888DoubleLaneChange {
-        /// Vehicle width b that sizes the gates, m (2.55 m for the paper's truck, roads.md §6).
+        /// Vehicle width b that sizes the gates, m (2.55 m for the paper's truck,
+        /// docs/design/roads.md §6).
         vehicle_width_m: f64,
         /// Straight before the section-1 entry, m. Default 200 m (issue #2).
         #[serde(default = "default_run_in_m")]
@@ -85,7 +87,7 @@ pub enum Geometry {
         run_out_m: f64,
     },
     /// FHWA 12-ft avoidance lane change: 122 m straight, quintic to 3.66 m left by 183 m,
-    /// held to 335 m (roads.md §7). Frame: x = 0 at the FHWA path start.
+    /// held to 335 m (docs/design/roads.md §7). Frame: x = 0 at the FHWA path start.
     FhwaLaneChange {
         /// Extra straight before the FHWA path, m. Default 200 m, to settle at highway speed.
         #[serde(default = "default_run_in_m")]
@@ -95,9 +97,9 @@ pub enum Geometry {
         run_out_m: f64,
     },
     /// Bernoulli lemniscate r² = a²·cos 2θ from (a, 0) heading +y, x > 0 lobe first (a left
-    /// turn), resampled by arc length (roads.md §8).
+    /// turn), resampled by arc length (docs/design/roads.md §8).
     FigureEight {
-        /// Half extent a, m. Default 150 m (R_min 50 m, lap 786.6 m, roads.md §8).
+        /// Half extent a, m. Default 150 m (R_min 50 m, lap 786.6 m, docs/design/roads.md §8).
         #[serde(default = "default_lemniscate_a_m")]
         a_m: f64,
         /// Laps, > 0 (fractions allowed). Default 1.
@@ -119,7 +121,7 @@ fn default_laps() -> f64 {
     1.0
 }
 
-/// One alignment element. Curvature + = left turn (roads.md §2).
+/// One alignment element. Curvature + = left turn (docs/design/roads.md §2).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Element {

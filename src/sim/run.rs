@@ -26,10 +26,10 @@ use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 
 /// Controller period, s: 100 Hz (paper S-01).
 pub const CONTROL_DT_S: f64 = 0.01;
-/// Projection window around the previous station (controller.md §2).
+/// Projection window around the previous station (docs/design/controller.md §2).
 const PROJECTION_WINDOW_M: f64 = 20.0;
 /// Below this speed of the tracking point its course is ill-defined and the body heading is used
-/// (controller.md §1).
+/// (docs/design/controller.md §1).
 const COURSE_MIN_SPEED_MPS: f64 = 2.0;
 
 /// Everything needed to run a scenario, loaded and checked before the clock starts.
@@ -483,9 +483,9 @@ pub fn run_with_progress(
                 break;
             }
             let (p, body) = tracking_point(&state, &tp)?;
-            // controller.md §1: the heading of P is the course of P's own velocity above
-            // 2 m/s (the LUT maps the curvature of P's path, so the plan must start along it);
-            // its sideslip against the body is low-passed (`course_filter_s`).
+            // docs/design/controller.md §1: the heading of P is the course of P's own velocity
+            // above 2 m/s (the LUT maps the curvature of P's path, so the plan must start along
+            // it); its sideslip against the body is low-passed (`course_filter_s`).
             let body_heading = body.yaw_rad();
             let v_p = body.velocity_at(p);
             let slip = if v_p.xy().norm() > COURSE_MIN_SPEED_MPS {

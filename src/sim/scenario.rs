@@ -67,16 +67,16 @@ pub struct Scenario {
     /// takes from the start to the end station, plus 10 s.
     #[serde(default)]
     pub time_limit_s: Option<f64>,
-    /// Physics settings (dt 1 ms by default, vehicle-physics.md §2.3).
+    /// Physics settings (dt 1 ms by default, docs/design/vehicle-physics.md §2.3).
     #[serde(default)]
     pub physics: PlantConfig,
     /// Time constant of the low-pass on the tracking point's sideslip (course of its velocity −
     /// body heading), s; the controller's heading is body heading + filtered sideslip, so plans
-    /// start along P's path in steady cornering (controller.md §1) without feeding back the fast
-    /// sideslip transients. Default 3 s [ENG], measured on the rapier plant: 0 (the raw course)
-    /// leaves the lane on every paper road at 89 km/h; 1 s loses the FHWA lane change for
-    /// tracking points ≥ 2.5 m; 3 s holds all 21 `paper` runs and halves the paper roads' SA
-    /// RMS against the plain body heading (figure-eight at the steer axle 0.033 vs 0.116 m).
+    /// start along P's path in steady cornering (docs/design/controller.md §1) without feeding back
+    /// the fast sideslip transients. Default 3 s [ENG], measured on the rapier plant: 0 (the raw
+    /// course) leaves the lane on every paper road at 89 km/h; 1 s loses the FHWA lane change for
+    /// tracking points ≥ 2.5 m; 3 s holds all 21 `paper` runs and halves the paper roads' SA RMS
+    /// against the plain body heading (figure-eight at the steer axle 0.033 vs 0.116 m).
     #[serde(default = "default_course_filter_s")]
     pub course_filter_s: f64,
     /// Metric windows and lane width.

@@ -1,4 +1,4 @@
-//! Steering actuator and drive-force limits (vehicle-physics.md §7).
+//! Steering actuator and drive-force limits (docs/design/vehicle-physics.md §7).
 
 use std::collections::VecDeque;
 

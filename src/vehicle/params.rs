@@ -1,8 +1,8 @@
 //! Vehicle parameter files (`vehicles/*.json`): serde types, loading and validation.
 //!
-//! Frames: tractor positions are metres *behind the steer axle* (x) and above the ground (z); trailer
-//! positions are metres behind the kingpin. Every field is documented with its source in
-//! `vehicles/README.md` (values from vehicle-physics.md §8).
+//! Frames: tractor positions are metres *behind the steer axle* (x) and above the ground (z);
+//! trailer positions are metres behind the kingpin. Every field is documented with its source in
+//! `vehicles/README.md` (values from docs/design/vehicle-physics.md §8).
 
 use std::path::{Path, PathBuf};
 
@@ -186,7 +186,7 @@ pub struct StaticLoads {
     pub kingpin_n: Option<f64>,
 }
 
-/// Linear single-track constants at the static loads (vehicle-physics.md §8.2, §9).
+/// Linear single-track constants at the static loads (docs/design/vehicle-physics.md §8.2, §9).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LinearConstants {
     pub steer_cornering_n_per_rad: f64,

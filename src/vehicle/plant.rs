@@ -1,8 +1,8 @@
 //! The rapier3d-f64 plant: bodies, multibody fifth wheel, ray-cast wheels, tyre forces, stepping.
 //!
-//! Per physics step (vehicle-physics.md §2.2): steering actuator → `reset_forces` + `reset_torques`
-//! → one ray per wheel position → suspension, tyre and wheel-spin update → `add_force_at_point`
-//! → aero drag → `step()` → divergence check.
+//! Per physics step (docs/design/vehicle-physics.md §2.2): steering actuator → `reset_forces` +
+//! `reset_torques` → one ray per wheel position → suspension, tyre and wheel-spin update →
+//! `add_force_at_point` → aero drag → `step()` → divergence check.
 
 use nalgebra::{Point3, Quaternion, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
@@ -40,18 +40,20 @@ impl Default for DivergenceLimits {
     }
 }
 
-/// Plant numerics. Defaults from vehicle-physics.md §0 and §2.3.
+/// Plant numerics. Defaults from docs/design/vehicle-physics.md §0, §2.3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantConfig {
     /// Physics step [s]; 1 ms = the paper's 1000 Hz plant rate and resolves the σ/v ≈ 10 ms tyre lag.
     pub dt_s: f64,
-    /// Rapier solver substeps per step (`num_solver_iterations`); 1 suffices at 1 ms (§4.3).
+    /// Rapier solver substeps per step (`num_solver_iterations`); 1 suffices at 1 ms
+    /// (docs/design/vehicle-physics.md §4.3).
     pub substeps: usize,
-    /// Slip denominators floor at this speed [m/s]: below it the tyre forces become viscous
-    /// (force ∝ sliding velocity) instead of singular — the low-speed blend (§6.1 step 8).
+    /// Slip denominators floor at this speed [m/s]: below it the tyre forces become viscous (force
+    /// ∝ sliding velocity) instead of singular — the low-speed blend
+    /// (docs/design/vehicle-physics.md §6.1 step 8).
     pub low_speed_mps: f64,
-    /// Relaxation time constant bounds σ/|v| [s] (§6.1 step 7).
+    /// Relaxation time constant bounds σ/|v| [s] (docs/design/vehicle-physics.md §6.1 step 7).
     pub relaxation_min_s: f64,
     pub relaxation_max_s: f64,
     pub divergence: DivergenceLimits,
@@ -336,9 +338,10 @@ impl Plant {
             trailer = Some(b);
         }
 
-        // Initial speed: multibody links ignore set_linvel in the dynamics (§4.1), so write the
-        // root's generalized velocity; set_linvel on every body as well so that the first step's
-        // slips (read before rapier rebuilds the link velocities) see the same speed.
+        // Initial speed: multibody links ignore set_linvel in the dynamics
+        // (docs/design/vehicle-physics.md §4.1), so write the root's generalized velocity;
+        // set_linvel on every body as well so that the first step's slips (read before rapier
+        // rebuilds the link velocities) see the same speed.
         let v0 = rot * Vector::new(start.speed_mps, 0.0, 0.0);
         if let Some(link) = world.multibody_joints.rigid_body_link(tractor).copied() {
             let mb = world
@@ -358,7 +361,8 @@ impl Plant {
         for w in &mut wheels {
             w.omega_radps = start.speed_mps / w.radius_m;
         }
-        // Rays see the ground only after the broad phase has been built (§3).
+        // Rays see the ground only after the broad phase has been built
+        // (docs/design/vehicle-physics.md §3).
         world.detect_collisions(&(), &());
 
         let steering = SteeringActuator::new(&t.steering, cfg.dt_s, 0.0);
@@ -620,7 +624,8 @@ impl Plant {
             };
         }
 
-        // Apply: clear last step's user force AND torque (add_force_at_point accumulates both, §2.2).
+        // Apply: clear last step's user force AND torque (add_force_at_point accumulates both,
+        // docs/design/vehicle-physics.md §2.2).
         for h in [Some(self.tractor), self.plate, self.trailer]
             .into_iter()
             .flatten()
@@ -858,7 +863,7 @@ fn add_axle(
     let n = a.tyres_per_side as f64;
     let cz = n * tyre.vertical_n_per_m;
     // Ray origin above the static wheel centre by the bump travel plus a margin, so the ray always
-    // starts above the road surface (trimeshes are hollow, §3).
+    // starts above the road surface (trimeshes are hollow, docs/design/vehicle-physics.md §3).
     let static_length_m = a.tyre.radius_m + a.bump_travel_m + 0.2;
     let first = wheels.len();
     for (side, label) in [(1.0, "left"), (-1.0, "right")] {

@@ -1,4 +1,4 @@
-//! Plant read-out types (contracts.md): nalgebra, world frame, z up.
+//! Plant read-out types: nalgebra, world frame, z up (docs/design/vehicle-physics.md §0).
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 

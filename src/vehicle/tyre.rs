@@ -1,5 +1,5 @@
-//! Truck tyre model: TMeasy-style load-dependent stiffnesses (vehicle-physics.md §6.3, Chrono
-//! `ChTMeasyTire::GuessTruck80Par`) with a combined-slip brush curve and a friction ellipse.
+//! Truck tyre model: TMeasy-style load-dependent stiffnesses (docs/design/vehicle-physics.md §6.3,
+//! Chrono `ChTMeasyTire::GuessTruck80Par`) with a combined-slip brush curve and a friction ellipse.
 //!
 //! Pure functions of slip, load and road friction; the plant adds relaxation and the wheel-spin ODE.
 
@@ -14,17 +14,21 @@ pub const G_MPS2: f64 = 9.81;
 pub struct TyreParams {
     /// Size designation, for reports only (e.g. "315/80R22.5").
     pub size: String,
-    /// ISO 4209 load index; sets the nominal load p_n = 0.5·F_max(LI) (§6.3).
+    /// ISO 4209 load index; sets the nominal load p_n = 0.5·F_max(LI)
+    /// (docs/design/vehicle-physics.md §6.3).
     pub load_index: u32,
     /// Effective rolling radius [m].
     pub radius_m: f64,
-    /// Sidewall (section) height [m]; sets the carcass stiffness c_z = p_n/(0.16·h) (§6.3).
+    /// Sidewall (section) height [m]; sets the carcass stiffness c_z = p_n/(0.16·h)
+    /// (docs/design/vehicle-physics.md §6.3).
     pub section_height_m: f64,
-    /// Inflation pressure over the load-index pressure; p_n scales with its 0.8th power (§6.3).
+    /// Inflation pressure over the load-index pressure; p_n scales with its 0.8th power
+    /// (docs/design/vehicle-physics.md §6.3).
     pub inflation_ratio: f64,
     /// Spin inertia of tyre + rim [kg·m²].
     pub spin_inertia_kgm2: f64,
-    /// Rolling-resistance coefficient f_r (moment f_r·F_z·R on the wheel) (§7).
+    /// Rolling-resistance coefficient f_r (moment f_r·F_z·R on the wheel)
+    /// (docs/design/vehicle-physics.md §7).
     pub rolling_resistance: f64,
     /// Peak longitudinal over peak lateral friction (friction-ellipse aspect); 1 = circle.
     pub longitudinal_friction_ratio: f64,
@@ -165,13 +169,14 @@ impl TyreModel {
     }
 
     /// Peak lateral friction coefficient of one tyre, scaled so that it equals `mu_road` at the
-    /// nominal load and keeps the tyre's load sensitivity elsewhere (§6.3 baseline choice).
+    /// nominal load and keeps the tyre's load sensitivity elsewhere
+    /// (docs/design/vehicle-physics.md §6.3 baseline choice).
     pub fn peak_mu(&self, fz_n: f64, mu_road: f64) -> f64 {
         let mu_tyre = |fz: f64| self.peak_lateral.at(fz) / fz;
         mu_road * mu_tyre(fz_n.max(1.0)) / mu_tyre(self.nominal_load_n)
     }
 
-    /// Lateral relaxation length σ_y = C(F_z)/c_y [m] (§6.3 table).
+    /// Lateral relaxation length σ_y = C(F_z)/c_y [m] (docs/design/vehicle-physics.md §6.3 table).
     pub fn relaxation_length_m(&self, fz_n: f64) -> f64 {
         self.cornering_stiffness_n_per_rad(fz_n) / self.lateral_carcass_n_per_m
     }
@@ -179,8 +184,8 @@ impl TyreModel {
     /// Steady-state forces of `n_tyres` identical tyres sharing `fz_n` (duals = 2: per-tyre load
     /// Fz/2, twice the per-tyre force), at slip ratio `kappa` and slip-angle tangent `tan_alpha`.
     ///
-    /// Combined-slip brush curve (Pacejka, *Tire and Vehicle Dynamics*, §3.2.5 theoretical slip):
-    /// σ_x = κ/(1+κ), σ_y = tanα/(1+κ); with normalised slips ψ_i = C_i·σ_i/(μ_i·F_z) and
+    /// Combined-slip brush curve (Pacejka, *Tire and Vehicle Dynamics*, section 3.2.5, theoretical
+    /// slip): σ_x = κ/(1+κ), σ_y = tanα/(1+κ); with normalised slips ψ_i = C_i·σ_i/(μ_i·F_z) and
     /// ψ = |ψ|, F = μF_z·(ψ − ψ²/3 + ψ³/27) for ψ < 3, else μF_z, split along ψ. The forces
     /// stay inside the ellipse (F_x/μ_x F_z)² + (F_y/μ_y F_z)² ≤ 1; at small slip F_x = C_x κ,
     /// F_y = −C_y tanα. Sign: `kappa` > 0 drives forward, `tan_alpha` = v_y/|v_x| gives F_y < 0.
@@ -246,7 +251,7 @@ mod tests {
 
     #[test]
     fn cornering_stiffness_matches_design_table_for_315_80() {
-        // vehicle-physics.md §6.3: 61.6 / 118.8 / 171.4 kN/rad at 10 / 20 / 30 kN.
+        // docs/design/vehicle-physics.md §6.3: 61.6 / 118.8 / 171.4 kN/rad at 10 / 20 / 30 kN.
         let t = tyre_315();
         for (fz, c) in [(10e3, 61.6e3), (20e3, 118.8e3), (30e3, 171.4e3)] {
             let got = t.cornering_stiffness_n_per_rad(fz);

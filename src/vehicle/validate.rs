@@ -1,5 +1,5 @@
-//! `truckbench validate`: plant manoeuvres against closed forms (vehicle-physics.md §9).
-//! The same functions back the tests in `tests/vehicle_*.rs`.
+//! `truckbench validate`: plant manoeuvres against closed forms
+//! (docs/design/vehicle-physics.md §9). The same functions back the tests in `tests/vehicle_*.rs`.
 
 use std::path::Path;
 
@@ -353,13 +353,13 @@ fn steady_circle(
 
 /// Steady circles R = 100/200/400 m at 40/60/80 km/h: steer angle vs δ = atan(L1/R_r) + K·a_y,
 /// articulation vs Γ = asin(L2/R_h) − atan(f/R_r) + K_Γ·a_y (exact kinematic terms; the small-angle
-/// forms of §9 #1, #2 differ by < 0.1 % here). R_r, R_h, a_y from the simulated motion.
-/// The slip terms K·a_y = α_f − α_r and K_Γ·a_y = α_r − α_t come from each axle's tyre
-/// characteristic carrying its static-load share W_i·a_y/g (the steady single-track force balance),
-/// evaluated with the tyre model at the operating-point wheel loads and slip ratios. The purely
-/// linear K (tangent C at α = 0, printed as K_lin) misses the TMeasy/brush curvature: at
-/// 0.11–0.14 g each axle's slip is ~3–5 % above Cα, and because K is the small difference
-/// W_f/C_f − W_r/C_r that shifts δ by ~5 % for these near-neutral vehicles.
+/// forms of docs/design/vehicle-physics.md §9 #1, #2 differ by < 0.1 % here). R_r, R_h, a_y from
+/// the simulated motion. The slip terms K·a_y = α_f − α_r and K_Γ·a_y = α_r − α_t come from each
+/// axle's tyre characteristic carrying its static-load share W_i·a_y/g (the steady single-track
+/// force balance), evaluated with the tyre model at the operating-point wheel loads and slip
+/// ratios. The purely linear K (tangent C at α = 0, printed as K_lin) misses the TMeasy/brush
+/// curvature: at 0.11–0.14 g each axle's slip is ~3–5 % above Cα, and because K is the small
+/// difference W_f/C_f − W_r/C_r that shifts δ by ~5 % for these near-neutral vehicles.
 pub fn steady_circle_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> {
     let lin = params.linear_constants()?;
     let l1 = params.tractor.wheelbase_m;
@@ -412,7 +412,7 @@ pub fn steady_circle_checks(params: &VehicleParams) -> Result<Vec<Check>, Vehicl
 
 /// Off-tracking (trailer only): low speed (1.5 m/s, R ≈ 25 m) vs the exact kinematic trailer-axle
 /// radius √(R² − L1² + f² − L2²) within 5 cm; and the sign change of the off-tracking between
-/// 0.85·U0 and 1.15·U0 (§9 #5) on R ≈ 100 m.
+/// 0.85·U0 and 1.15·U0 (docs/design/vehicle-physics.md §9 #5) on R ≈ 100 m.
 pub fn offtracking_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleError> {
     let Some(tr) = &params.trailer else {
         return Ok(Vec::new());
@@ -436,7 +436,7 @@ pub fn offtracking_checks(params: &VehicleParams) -> Result<Vec<Check>, VehicleE
         0.05,
     ));
 
-    // §9 #5 with the model's own C at the static loads.
+    // docs/design/vehicle-physics.md §9 #5 with the model's own C at the static loads.
     let (cr, ct, wt) = (
         lin.drive_cornering_n_per_rad,
         lin.trailer_cornering_n_per_rad.unwrap_or(f64::NAN),

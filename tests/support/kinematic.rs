@@ -9,7 +9,8 @@ use truckbench::control::{
 };
 use truckbench::road::Road;
 
-/// Steer actuator: vehicle-physics.md §7 pattern (delay, 0.1 s lag, 0.71 rad/s, 0.55 rad).
+/// Steer actuator: docs/design/vehicle-physics.md §7 pattern (delay, 0.1 s lag, 0.71 rad/s, 0.55
+/// rad).
 #[derive(Debug, Clone)]
 pub struct Actuator {
     pub delay_s: f64,
