@@ -1,4 +1,5 @@
-//! Circle fits used for the LUT (docs/design/controller.md §7.3 item 3, §11 test vector).
+//! Circle fits used for the LUT (docs/design/controller.md §7.3 item 3) and their test vector
+//! (docs/design/controller.md §11).
 
 use nalgebra::Point2;
 use truckbench::lut::fit;
