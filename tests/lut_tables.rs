@@ -148,3 +148,51 @@ fn loading_against_a_changed_vehicle_file_is_refused_as_stale_with_the_rebuild_c
     ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn every_row_runs_to_the_measured_envelope_or_the_end_of_the_steer_list() {
+    // Regression: the grid stopped each row at the kinematic estimate of 0.5 g, which the
+    // understeering semitrailer reaches only at 0.35-0.38 g at 80-100 km/h: the map had nothing
+    // to invert above that. Rows now stop after the first cell measured beyond the envelope.
+    for vehicle in VEHICLES {
+        let t = load(vehicle);
+        let limit = t.procedure.friction_limit_mps2;
+        let top_steer_rad = t
+            .rows
+            .iter()
+            .flat_map(|r| &r.cells)
+            .map(|c| c.steer_rad)
+            .fold(0.0, f64::max);
+        for row in &t.rows {
+            let last = row.cells.last().unwrap();
+            let bracketed = last.flags.iter().any(|f| {
+                matches!(
+                    f,
+                    truckbench::lut::CellFlag::BeyondFrictionLimit
+                        | truckbench::lut::CellFlag::Diverged
+                )
+            });
+            assert!(
+                bracketed || last.steer_rad == top_steer_rad,
+                "{vehicle} at {:.0} km/h stops at {:.2}° without reaching {limit} m/s²",
+                row.speed_mps * 3.6,
+                last.steer_rad.to_degrees()
+            );
+            // Where the row brackets the envelope, the last cell inside it is within 0.05 g of it
+            // or the bracket is bisected below 0.15° of steer: the tractor's steady state jumps
+            // from 0.40 to 0.52 g within 0.06° at 70 km/h (the rear axle saturates), so no
+            // steady state exists in between to measure.
+            if bracketed {
+                let inside = row.cells.iter().rev().find(|c| c.is_steady()).unwrap();
+                let beyond = row.cells.iter().find(|c| !c.is_steady()).unwrap();
+                let top = inside.measured.as_ref().unwrap().lat_accel_mps2.abs();
+                let gap_deg = (beyond.steer_rad - inside.steer_rad).to_degrees();
+                assert!(
+                    top > limit - 0.06 * 9.80665 || gap_deg < 0.15,
+                    "{vehicle} at {:.0} km/h: trusted cells reach only {top:.2} m/s², bracket {gap_deg:.2}°",
+                    row.speed_mps * 3.6
+                );
+            }
+        }
+    }
+}

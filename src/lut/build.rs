@@ -351,13 +351,64 @@ fn fit_point(log: &PointLog, measured: &Measured, p: &Procedure) -> PointResult 
     }
 }
 
-/// One unit of parallel work: a grid cell or a mirrored symmetry cell.
-#[derive(Clone, Copy)]
-struct Job {
-    row: usize,
+/// Bisections between the last cell inside the envelope and the first beyond it, at most.
+const ENVELOPE_BISECTIONS: usize = 3;
+/// Stop bisecting once the last cell inside is this close to the envelope, m/s² (0.05 g).
+const ENVELOPE_TOLERANCE_MPS2: f64 = 0.05 * super::G_MPS2;
+
+/// One speed row: steers ascending, stopping after the first cell measured beyond the friction
+/// envelope or diverged (run and kept, flagged, so the table brackets the limit); then the steer
+/// between the last cell inside and that one is bisected until the inside cell is within
+/// 0.05 g of the envelope, so the map reaches the measured limit whatever the grid's spacing
+/// there (the tractor's 40 km/h row jumps 0.34 → 0.52 g between 6° and 8°).
+fn build_row(
+    params: &VehicleParams,
+    plant_cfg: &PlantConfig,
+    procedure: &Procedure,
     speed_mps: f64,
-    steer_rad: f64,
-    mirrored: bool,
+    steers_rad: &[f64],
+) -> Result<SpeedRow, LutError> {
+    let beyond = |c: &Cell| {
+        c.flags
+            .iter()
+            .any(|f| matches!(f, CellFlag::BeyondFrictionLimit | CellFlag::Diverged))
+    };
+    let inside_accel = |c: &Cell| {
+        (!beyond(c))
+            .then_some(c.measured.as_ref())
+            .flatten()
+            .map(|m| m.lat_accel_mps2.abs())
+    };
+    let mut cells: Vec<Cell> = Vec::new();
+    for &d in steers_rad {
+        let cell = build_cell(params, plant_cfg, procedure, speed_mps, d)?;
+        let stop = beyond(&cell);
+        cells.push(cell);
+        if stop {
+            break;
+        }
+    }
+    if let [.., lo, hi] = cells.as_slice() {
+        if beyond(hi) {
+            let (mut lo_rad, mut hi_rad) = (lo.steer_rad, hi.steer_rad);
+            let mut lo_accel = inside_accel(lo);
+            for _ in 0..ENVELOPE_BISECTIONS {
+                let Some(a) = lo_accel else { break };
+                if a > procedure.friction_limit_mps2 - ENVELOPE_TOLERANCE_MPS2 {
+                    break;
+                }
+                let mid = 0.5 * (lo_rad + hi_rad);
+                let cell = build_cell(params, plant_cfg, procedure, speed_mps, mid)?;
+                match inside_accel(&cell) {
+                    Some(a) => (lo_rad, lo_accel) = (mid, Some(a)),
+                    None => hi_rad = mid,
+                }
+                cells.push(cell);
+            }
+            cells.sort_by(|a, b| a.steer_rad.total_cmp(&b.steer_rad));
+        }
+    }
+    Ok(SpeedRow { speed_mps, cells })
 }
 
 /// `lut build`: run the grid, write the table, return a one-paragraph summary.
@@ -375,80 +426,56 @@ pub fn build_table(opts: &BuildOptions) -> Result<String, LutError> {
     check_writable(&out)?;
     let plant_cfg = PlantConfig::default();
     let p = &opts.procedure;
-    let l = params.wheelbase_m();
-
-    let mut jobs: Vec<Job> = Vec::new();
-    for (row, &v) in grid.speeds_mps.iter().enumerate() {
-        for d in grid.steers_at(v, l, p.friction_limit_mps2) {
-            jobs.push(Job {
-                row,
-                speed_mps: v,
-                steer_rad: d,
-                mirrored: false,
-            });
-        }
-    }
-    let n_rows = grid.speeds_mps.len();
-    let mut check_rows = vec![0, n_rows / 2, n_rows - 1];
-    check_rows.dedup();
-    for row in check_rows {
-        let v = grid.speeds_mps[row];
-        let steers = grid.steers_at(v, l, p.friction_limit_mps2);
-        jobs.push(Job {
-            row,
-            speed_mps: v,
-            steer_rad: -steers[steers.len() / 2],
-            mirrored: true,
-        });
-    }
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.unwrap_or(0))
         .build()
         .map_err(|e| LutError::Threads(e.to_string()))?;
     let bar = if opts.progress {
-        ProgressBar::new(jobs.len() as u64)
+        ProgressBar::new(grid.speeds_mps.len() as u64)
     } else {
         ProgressBar::hidden()
     };
     if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:40}] {pos}/{len} cells, eta {eta} {msg}",
+        "{elapsed_precise} [{bar:40}] {pos}/{len} speed rows, eta {eta} {msg}",
     ) {
         bar.set_style(style);
     }
     let started = Instant::now();
-    let results: Vec<Result<Cell, LutError>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|j| {
-                let r = build_cell(&params, &plant_cfg, p, j.speed_mps, j.steer_rad);
+    // Rows in parallel; within a row the steers run in order until the *measured* steady lateral
+    // acceleration reaches the envelope, so every row brackets 0.5 g whatever the vehicle's
+    // understeer (the kinematic estimate v²·tan δ / L stopped the semitrailer's rows at
+    // 0.35–0.38 g at 80–100 km/h).
+    let rows: Vec<Result<SpeedRow, LutError>> = pool.install(|| {
+        grid.speeds_mps
+            .par_iter()
+            .map(|&v| {
+                let r = build_row(&params, &plant_cfg, p, v, &grid.steer_rad);
                 bar.inc(1);
                 r
             })
             .collect()
     });
+    let rows = rows.into_iter().collect::<Result<Vec<_>, _>>()?;
+    // Odd symmetry: the middle steer of the lowest, middle and top rows, mirrored.
+    let mut check_rows = vec![0, rows.len() / 2, rows.len() - 1];
+    check_rows.dedup();
+    let mirrored: Vec<Result<(usize, Cell), LutError>> = pool.install(|| {
+        check_rows
+            .par_iter()
+            .map(|&row| {
+                let r = &rows[row];
+                let steer = r.cells[r.cells.len() / 2].steer_rad;
+                build_cell(&params, &plant_cfg, p, r.speed_mps, -steer).map(|c| (row, c))
+            })
+            .collect()
+    });
     bar.finish_and_clear();
     let elapsed_s = started.elapsed().as_secs_f64();
-
-    let mut rows: Vec<SpeedRow> = grid
-        .speeds_mps
-        .iter()
-        .map(|&v| SpeedRow {
-            speed_mps: v,
-            cells: Vec::new(),
-        })
-        .collect();
-    let mut mirrored = Vec::new();
-    for (job, cell) in jobs.iter().zip(results) {
-        let cell = cell?;
-        if job.mirrored {
-            mirrored.push((job, cell));
-        } else {
-            rows[job.row].cells.push(cell);
-        }
-    }
+    let mirrored = mirrored.into_iter().collect::<Result<Vec<_>, _>>()?;
     let symmetry_checks = mirrored
         .into_iter()
-        .map(|(job, cell)| symmetry_check(&rows[job.row], cell))
+        .map(|(row, cell)| symmetry_check(&rows[row], cell))
         .collect();
     let table = LutTable {
         format: FORMAT.to_string(),

@@ -423,6 +423,20 @@ mod tests {
     }
 
     #[test]
+    fn cells_beyond_the_friction_envelope_are_never_inverted() {
+        let mut t = table(model);
+        let row = &mut t.rows[1];
+        let k2 = row.cells[2].points[0].curvature_1pm.unwrap();
+        let steer2 = row.cells[2].steer_rad;
+        row.cells[3]
+            .flags
+            .push(crate::lut::CellFlag::BeyondFrictionLimit);
+        let map = LutMap::new(&t);
+        let l = map.steer_for(&TrackingPoint::SteerAxle, 20.0, 1.01 * k2);
+        assert!(l.saturated && (l.steer_rad - steer2).abs() < 1e-12, "{l:?}");
+    }
+
+    #[test]
     fn trailer_point_is_unsupported_on_a_tractor_table() {
         let map = LutMap::new(&table(model));
         let e = map.supports(&TrackingPoint::TrailerCg).unwrap_err();

@@ -76,15 +76,17 @@ pub const DEFAULT_SPEEDS_KMH: [f64; 12] = [
 ];
 
 /// Default road-wheel steer (positive side), denser near zero: the docs/design/controller.md §7.3
-/// list 0.1–8° extended to 12, 16, 20° for low speeds, where 0.5 g is beyond 8°. 20° keeps the
-/// semitrailer's kinematic steady state well inside jack-knife (R_hitch ≈ 9.6 m > L2 = 7 m).
-pub const DEFAULT_STEER_DEG: [f64; 14] = [
-    0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 20.0,
+/// list 0.1–8° with 2.5° and 5° added (high-speed rows reach 0.5 g between 2° and 4°, so the
+/// last trusted cell lands nearer the envelope) and extended to 12, 16, 20° for low speeds, where
+/// 0.5 g is beyond 8°. 20° keeps the semitrailer's kinematic steady state well inside jack-knife
+/// (R_hitch ≈ 9.6 m > L2 = 7 m).
+pub const DEFAULT_STEER_DEG: [f64; 16] = [
+    0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 16.0, 20.0,
 ];
 
-/// The grid actually run: speeds ascending; per speed, steers ascending up to and including the
-/// first whose kinematic lateral acceleration v²·tan δ / L exceeds the friction envelope (so the
-/// table brackets the limit; that cell is run and flagged if its measured a_y is beyond).
+/// The grid to run: speeds ascending; per speed, steers ascending until the first cell whose
+/// measured steady lateral acceleration is beyond the friction envelope (run, flagged and never
+/// inverted, so the table brackets the limit).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     pub speeds_mps: Vec<f64>,
@@ -111,18 +113,6 @@ impl Grid {
             speeds_mps,
             steer_rad,
         })
-    }
-
-    /// Steers run at `speed_mps` (see the type's doc).
-    pub fn steers_at(&self, speed_mps: f64, wheelbase_m: f64, limit_mps2: f64) -> Vec<f64> {
-        let mut out = Vec::new();
-        for &d in &self.steer_rad {
-            out.push(d);
-            if speed_mps * speed_mps * d.tan() / wheelbase_m > limit_mps2 {
-                break;
-            }
-        }
-        out
     }
 }
 
@@ -164,20 +154,6 @@ fn checked_sorted(flag: &str, values: &[f64], unit: &str, max: f64) -> Result<Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn default_grid_truncates_each_speed_just_past_half_g() {
-        let g = Grid::new(&DEFAULT_SPEEDS_KMH, &DEFAULT_STEER_DEG, 0.55).unwrap();
-        let limit = Procedure::default().friction_limit_mps2;
-        let at_100 = g.steers_at(100.0 / 3.6, 3.5, limit);
-        // kinematic 0.5 g at 100 km/h is 1.27°: run up to 1.5°.
-        assert_eq!(at_100.len(), 6);
-        assert!((at_100.last().unwrap().to_degrees() - 1.5).abs() < 1e-12);
-        assert_eq!(
-            g.steers_at(10.0 / 3.6, 3.5, limit).len(),
-            DEFAULT_STEER_DEG.len()
-        );
-    }
 
     #[test]
     fn repeated_and_negative_speeds_are_rejected_naming_the_flag() {

@@ -150,9 +150,12 @@ pub struct SymmetryCheck {
 }
 
 impl Cell {
-    /// Usable for the inverse map: the run converged and produced curvature.
+    /// Usable for the inverse map: the run converged, produced curvature and stayed inside the
+    /// friction envelope. A cell beyond it is kept in the table to bracket the limit, but the
+    /// map never interpolates into it: there the gain dκ/dδ collapses (the tractor's 89 km/h row
+    /// went 0.32 → 0.50 g over 1.5 → 2°, a 4× lower gain than below 0.3 g).
     pub fn is_steady(&self) -> bool {
-        !self.flags.contains(&CellFlag::Unconverged) && !self.flags.contains(&CellFlag::Diverged)
+        self.flags.is_empty()
     }
 
     /// The curvature of point `index` if the run is steady and the fit is a circle. A cross-check
