@@ -62,8 +62,45 @@ struct Tile {
 pub struct RoadMesh {
     vertices: Vec<Point3<f64>>,
     triangles: Vec<[u32; 3]>,
+    /// (station, lateral) of each triangle's quad centre on a road mesh, m; empty on a pad.
+    triangle_sites: Vec<[f32; 2]>,
     tiles: Vec<Tile>,
     friction: f64,
+}
+
+/// A patch of different friction: a station range, on one side of the centreline or across it.
+/// Where a road overlaps itself (a circle of several laps, the figure-eight's crossing) a wheel's
+/// ray may hit either layer's triangles, so a zone there is ambiguous.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionZone {
+    pub station_from_m: f64,
+    pub station_to_m: f64,
+    /// Peak tyre-road friction coefficient in the zone (wet asphalt ≈ 0.5, ice ≈ 0.1–0.2).
+    pub mu: f64,
+    /// Which side of the centreline: `both` (default), `left` or `right` (a μ-split).
+    #[serde(default)]
+    pub side: ZoneSide,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneSide {
+    #[default]
+    Both,
+    Left,
+    Right,
+}
+
+impl FrictionZone {
+    fn covers(&self, station_m: f64, lateral_m: f64) -> bool {
+        (self.station_from_m..self.station_to_m).contains(&station_m)
+            && match self.side {
+                ZoneSide::Both => true,
+                ZoneSide::Left => lateral_m > 0.0,
+                ZoneSide::Right => lateral_m < 0.0,
+            }
+    }
 }
 
 impl RoadMesh {
@@ -124,15 +161,19 @@ impl RoadMesh {
             }
         }
         let mut triangles = Vec::new();
+        let mut triangle_sites = Vec::new();
         let mut tiles = Vec::new();
         for c in cuts.windows(2) {
             let t0 = triangles.len();
             for j in c[0]..c[1] {
+                let s_mid = 0.5 * (stations[j] + stations[j + 1]);
                 for i in 0..m - 1 {
                     let a = (j * m + i) as u32;
                     let (b, cc, d) = (a + m as u32, a + m as u32 + 1, a + 1);
                     triangles.push([a, b, cc]);
                     triangles.push([a, cc, d]);
+                    let site = [s_mid as f32, (0.5 * (offsets[i] + offsets[i + 1])) as f32];
+                    triangle_sites.extend([site, site]);
                 }
             }
             tiles.push(Tile {
@@ -143,6 +184,7 @@ impl RoadMesh {
         Ok(RoadMesh {
             vertices,
             triangles,
+            triangle_sites,
             tiles,
             friction: opts.friction,
         })
@@ -188,6 +230,7 @@ impl RoadMesh {
         Ok(RoadMesh {
             vertices,
             triangles,
+            triangle_sites: Vec::new(),
             tiles,
             friction: defaults.friction,
         })
@@ -208,8 +251,9 @@ impl RoadMesh {
                     .iter()
                     .map(|tr| [tr[0] - base, tr[1] - base, tr[2] - base])
                     .collect();
+                // user_data = tile index + 1: the plant finds the tile's friction field by it.
                 ColliderBuilder::trimesh(verts, idx)
-                    .map(|b| b.friction(self.friction).build())
+                    .map(|b| b.friction(self.friction).user_data(k as u128 + 1).build())
                     .map_err(|e| {
                         RoadError::Invalid(format!("mesh tile {k}: trimesh rejected: {e:?}"))
                     })
@@ -233,6 +277,35 @@ impl RoadMesh {
 
     pub fn friction(&self) -> f64 {
         self.friction
+    }
+
+    /// Friction of every triangle, per tile in [`Self::colliders`] order: the surface's own
+    /// value, or the last zone (in the order given) that covers the triangle's quad centre.
+    /// Rows are at most `station_spacing_m` apart (2 m by default), so a zone edge is resolved
+    /// to within one row. Zones need a road mesh (a pad has no stations): an error there.
+    pub fn friction_field(&self, zones: &[FrictionZone]) -> Result<Vec<Vec<f64>>, RoadError> {
+        if !zones.is_empty() && self.triangle_sites.is_empty() {
+            return Err(RoadError::Invalid(
+                "friction zones need a road mesh with stations (not a flat pad)".into(),
+            ));
+        }
+        Ok(self
+            .tiles
+            .iter()
+            .map(|t| {
+                t.triangles
+                    .clone()
+                    .map(|i| {
+                        let [s, y] = self.triangle_sites.get(i).copied().unwrap_or_default();
+                        zones
+                            .iter()
+                            .rev()
+                            .find(|z| z.covers(f64::from(s), f64::from(y)))
+                            .map_or(self.friction, |z| z.mu)
+                    })
+                    .collect()
+            })
+            .collect())
     }
 }
 

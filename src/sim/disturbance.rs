@@ -1,6 +1,6 @@
 //! Disturbances of a scenario (`"disturbances"` in a scenario file): what the controller sees
-//! (sensing noise and latency), how its command reaches the wheels (actuator variants) and the
-//! wind on the bodies (crosswind).
+//! (sensing noise and latency), how its command reaches the wheels (actuator variants), the
+//! wind on the bodies (crosswind) and the road surface under the tyres (friction zones).
 //! Every random draw comes from the scenario's `seed`, so a run is reproducible; an absent or
 //! all-zero disturbance leaves the run bit-identical to one without the field.
 
@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::CONTROL_DT_S;
 use crate::control::Observation;
+use crate::road::mesh::FrictionZone;
 use crate::vehicle::aero::UnitLoad;
 use crate::vehicle::{VehicleParams, VehicleState};
 
@@ -27,6 +28,10 @@ pub struct Disturbances {
     /// Steady wind plus an optional 1 − cos gust, acting on each unit's side area.
     #[serde(default)]
     pub crosswind: Option<CrosswindDisturbance>,
+    /// Patches of other friction by station range, across the road or on one side of the
+    /// centreline (μ-split); later zones win where they overlap. Outside them the road's 0.85.
+    #[serde(default)]
+    pub friction_zones: Vec<FrictionZone>,
 }
 
 /// A horizontal wind, uniform in space: steady part plus an optional gust of the same direction.
@@ -192,6 +197,31 @@ impl Disturbances {
                         message: format!("must be > 0 and finite, got {}", g.duration_s),
                     });
                 }
+            }
+        }
+        for (i, z) in self.friction_zones.iter().enumerate() {
+            let field = |f: &str| format!("friction_zones[{i}].{f}");
+            for (f, v) in [
+                ("station_from_m", z.station_from_m),
+                ("station_to_m", z.station_to_m),
+            ] {
+                non_negative(&field(f), v)?;
+            }
+            if z.station_to_m <= z.station_from_m {
+                return Err(DisturbanceError {
+                    field: field("station_to_m"),
+                    message: format!(
+                        "must be above station_from_m ({}), got {}",
+                        z.station_from_m, z.station_to_m
+                    ),
+                });
+            }
+            // 0 would leave the tyres no grip at all; above 1.5 no road surface is known.
+            if !(z.mu > 0.0 && z.mu <= 1.5) {
+                return Err(DisturbanceError {
+                    field: field("mu"),
+                    message: format!("must be in (0, 1.5], got {}", z.mu),
+                });
             }
         }
         if let Some(a) = &self.actuation {

@@ -456,6 +456,9 @@ pub fn run_with_progress(
         },
         &scn.physics,
     )?;
+    if !scn.disturbances.friction_zones.is_empty() {
+        plant.set_ground_friction(prep.mesh.friction_field(&scn.disturbances.friction_zones)?);
+    }
     let geom = control_geometry(&prep.params);
     let mut lateral: Box<dyn LateralController> = scn.controller.build(&geom, prep.map.clone())?;
     let tp = scn.controller.tracking_point();

@@ -181,6 +181,9 @@ pub struct Plant {
     airborne_s: [f64; 2],
     /// External loads on (tractor, trailer), held until replaced (crosswind).
     external: [Option<UnitLoad>; 2],
+    /// Per-triangle friction of each ground tile, indexed by the collider's `user_data` − 1;
+    /// empty: every collider's own friction.
+    ground_mu: Vec<Vec<f64>>,
 }
 
 fn to_na(v: Vector) -> Vector3<f64> {
@@ -383,7 +386,14 @@ impl Plant {
             prev_cg_vel: [None, None],
             lat_accel: [0.0, 0.0],
             airborne_s: [0.0, 0.0],
+            ground_mu: Vec::new(),
         })
+    }
+
+    /// Per-triangle friction of the ground tiles (see `RoadMesh::friction_field`): friction
+    /// zones and μ-split surfaces. A tile or triangle outside it keeps its collider's friction.
+    pub fn set_ground_friction(&mut self, per_tile: Vec<Vec<f64>>) {
+        self.ground_mu = per_tile;
     }
 
     /// Road-wheel angle demand [rad]; limit, delay, lag and rate limit act inside the plant.
@@ -439,7 +449,12 @@ impl Plant {
             point: ray.point_at(hit.time_of_impact),
             normal: hit.normal,
             distance_m: hit.time_of_impact,
-            mu: co.friction(),
+            mu: (co.user_data as usize)
+                .checked_sub(1)
+                .and_then(|k| self.ground_mu.get(k))
+                .and_then(|field| field.get(hit.subshape as usize))
+                .copied()
+                .unwrap_or_else(|| co.friction()),
             tile,
             triangle: hit.subshape,
         };
