@@ -66,47 +66,12 @@ pub struct RoadMesh {
 impl RoadMesh {
     /// Mesh the carriageway and shoulders of `road`.
     pub fn build(road: &Road, opts: &MeshOptions) -> Result<RoadMesh, RoadError> {
-        let bad = |field: &str, v: f64| {
-            RoadError::Invalid(format!(
-                "mesh option `{field}` must be positive and finite, got {v}"
-            ))
-        };
-        for (f, v) in [
-            ("station_spacing_m", opts.station_spacing_m),
-            ("max_z_error_m", opts.max_z_error_m),
-            ("tile_length_m", opts.tile_length_m),
-            ("friction", opts.friction),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(f, v));
-            }
-        }
-        if !(opts.shoulder_m.is_finite() && opts.shoulder_m >= 0.0) {
-            return Err(bad("shoulder_m", opts.shoulder_m));
-        }
-        let w = road.lane_width_m;
-        let n = opts.lanes_each_side as f64;
-        let mut offsets: Vec<f64> = (-(opts.lanes_each_side as i64)..=opts.lanes_each_side as i64)
-            .map(|k| k as f64 * w)
-            .collect();
-        if opts.shoulder_m > 0.0 {
-            offsets.insert(0, -(n * w + opts.shoulder_m));
-            offsets.push(n * w + opts.shoulder_m);
-        }
-        let half_width = n * w + opts.shoulder_m;
-        let stations = row_stations(road, opts, &offsets);
+        let (offsets, stations) = Self::layout(road, opts)?;
         let cl = &road.centreline;
         let m = offsets.len();
         let mut vertices = Vec::with_capacity(stations.len() * m);
         for &s in &stations {
             let rp = cl.eval(s);
-            if rp.curvature_1pm.abs() * half_width >= 0.95 {
-                return Err(RoadError::Invalid(format!(
-                    "road `{}` at station {s:.1} m: radius {:.1} m is too small for a mesh {half_width:.1} m wide each side (the inner edge would fold)",
-                    road.name,
-                    1.0 / rp.curvature_1pm.abs()
-                )));
-            }
             vertices.extend(offsets.iter().map(|&y| vertex(&rp, y)));
         }
         // Tile boundaries: the rows closest to multiples of the tile length.
@@ -143,6 +108,58 @@ impl RoadMesh {
             tiles,
             friction: opts.friction,
         })
+    }
+
+    /// Whether `road` can be meshed with `opts`, without building the mesh: every error
+    /// [`RoadMesh::build`] reports, at a fraction of its memory (a suite checks its roads
+    /// before any run and builds each when a run first needs it).
+    pub fn check(road: &Road, opts: &MeshOptions) -> Result<(), RoadError> {
+        Self::layout(road, opts).map(drop)
+    }
+
+    /// Lateral offsets and stations of the cross-section rows, checked: options in range, no
+    /// radius so tight that the inner edge would fold.
+    fn layout(road: &Road, opts: &MeshOptions) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
+        let bad = |field: &str, v: f64| {
+            RoadError::Invalid(format!(
+                "mesh option `{field}` must be positive and finite, got {v}"
+            ))
+        };
+        for (f, v) in [
+            ("station_spacing_m", opts.station_spacing_m),
+            ("max_z_error_m", opts.max_z_error_m),
+            ("tile_length_m", opts.tile_length_m),
+            ("friction", opts.friction),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(f, v));
+            }
+        }
+        if !(opts.shoulder_m.is_finite() && opts.shoulder_m >= 0.0) {
+            return Err(bad("shoulder_m", opts.shoulder_m));
+        }
+        let w = road.lane_width_m;
+        let n = opts.lanes_each_side as f64;
+        let mut offsets: Vec<f64> = (-(opts.lanes_each_side as i64)..=opts.lanes_each_side as i64)
+            .map(|k| k as f64 * w)
+            .collect();
+        if opts.shoulder_m > 0.0 {
+            offsets.insert(0, -(n * w + opts.shoulder_m));
+            offsets.push(n * w + opts.shoulder_m);
+        }
+        let half_width = n * w + opts.shoulder_m;
+        let stations = row_stations(road, opts, &offsets);
+        for &s in &stations {
+            let curvature_1pm = road.centreline.eval(s).curvature_1pm;
+            if curvature_1pm.abs() * half_width >= 0.95 {
+                return Err(RoadError::Invalid(format!(
+                    "road `{}` at station {s:.1} m: radius {:.1} m is too small for a mesh {half_width:.1} m wide each side (the inner edge would fold)",
+                    road.name,
+                    1.0 / curvature_1pm.abs()
+                )));
+            }
+        }
+        Ok((offsets, stations))
     }
 
     /// A flat z = 0 square of side 2·`half_size_m` centred on the origin, for steady-state

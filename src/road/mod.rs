@@ -97,6 +97,17 @@ impl Road {
     /// pinned SHA-256 matches the file), a JSON description's `provenance` block. Never from the
     /// file name.
     pub fn from_file(path: &Path) -> Result<Road, RoadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RoadError::Io {
+            file: path.display().to_string(),
+            source,
+        })?;
+        Self::from_text(path, &text)
+    }
+
+    /// [`Road::from_file`] on text already read from `path` (callers that hash the bytes they
+    /// build from); `path` still picks the format, names the file in errors and locates the
+    /// sidecar.
+    pub fn from_text(path: &Path, text: &str) -> Result<Road, RoadError> {
         let file = path.display().to_string();
         if provenance::is_sidecar(path) {
             return Err(RoadError::Invalid(format!(
@@ -104,10 +115,6 @@ impl Road {
                 provenance::SIDECAR_SUFFIX
             )));
         }
-        let text = std::fs::read_to_string(path).map_err(|source| RoadError::Io {
-            file: file.clone(),
-            source,
-        })?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -119,7 +126,7 @@ impl Road {
         match ext.as_str() {
             "csv" => {
                 let sidecar = provenance::for_csv(path, text.as_bytes(), &shipped_dir())?;
-                let centreline = csv::load(&file, &text)?;
+                let centreline = csv::load(&file, text)?;
                 let (lane_width_m, lane_count) = sidecar.as_ref().map_or(
                     (Self::DEFAULT_LANE_WIDTH_M, Self::DEFAULT_LANE_COUNT),
                     |m| {
@@ -154,7 +161,7 @@ impl Road {
                         own.display()
                     )));
                 }
-                param::load(&file, &text)
+                param::load(&file, text)
             }
             _ => Err(RoadError::Invalid(format!(
                 "{file}: unknown road file type `.{ext}` (expected .csv or .json)"
@@ -217,15 +224,19 @@ pub fn shipped_names() -> Vec<String> {
 /// A shipped road by name (`i84_cabbage_hill_wb`, `i5_shasta_lake`, `straight`, ...), from
 /// `roads/<name>.csv` or `roads/<name>.json`. An unknown name lists the valid ones.
 pub fn shipped(name: &str) -> Result<Road, RoadError> {
+    Road::from_file(&shipped_path(name)?)
+}
+
+/// The file of a shipped road: `roads/<name>.csv` or `roads/<name>.json`. An unknown name lists
+/// the valid ones.
+pub fn shipped_path(name: &str) -> Result<PathBuf, RoadError> {
     let dir = shipped_dir();
-    for ext in ["csv", "json"] {
-        let p = dir.join(format!("{name}.{ext}"));
-        if p.is_file() {
-            return Road::from_file(&p);
-        }
-    }
-    Err(RoadError::UnknownRoad {
-        name: name.to_string(),
-        valid: shipped_names(),
-    })
+    ["csv", "json"]
+        .iter()
+        .map(|ext| dir.join(format!("{name}.{ext}")))
+        .find(|p| p.is_file())
+        .ok_or_else(|| RoadError::UnknownRoad {
+            name: name.to_string(),
+            valid: shipped_names(),
+        })
 }
