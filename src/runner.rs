@@ -10,14 +10,16 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
-use std::collections::BTreeMap;
+use std::collections::hash_map::Entry;
+use std::collections::{BTreeMap, HashMap};
 
 use crate::control::ControllerConfig;
 use crate::control::speed::SpeedProfile;
 use crate::record::{RecordError, Recorder, RerunMode};
 use crate::report::results::{MergeGaps, RunResult, Status, SuiteResults, TimingSection};
 use crate::report::{self, ReportError};
-use crate::sim::{Prepared, RunOutput, Scenario, SimError, Suite};
+use crate::sim::shared::{LutCache, RoadCache, RoadKey};
+use crate::sim::{self, Prepared, RunOutput, Scenario, SimError, Suite};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunnerError {
@@ -45,6 +47,8 @@ pub enum RunnerError {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error("scenario '{scenario}' could not be set up: {source}")]
+    Setup { scenario: String, source: SimError },
     #[error("--jobs 0: need at least one worker")]
     NoJobs,
     #[error("suite '{0}' has no scenarios to run")]
@@ -170,6 +174,8 @@ pub struct SuiteOutcome {
     pub results: SuiteResults,
     pub out_dir: PathBuf,
     pub interrupted: bool,
+    /// Roads built for the runs: one per distinct road, however many scenarios drive it.
+    pub roads_built: usize,
 }
 
 impl SuiteOutcome {
@@ -263,179 +269,282 @@ pub fn footer_for(prep: &Prepared) -> String {
     report::figures::provenance_line(&prep.road.name, p.label(), p.attribution())
 }
 
-/// Run (a shard of) a suite. Every scenario is prepared first, so a bad file fails before any
-/// physics runs; then scenarios run in parallel and `results.json` is rewritten after each.
+/// Run (a shard of) a suite: [`CheckedSuite::new`], then [`CheckedSuite::run`].
 pub fn run_suite(
     suite: &Suite,
     opts: &RunOptions,
     interrupt: &AtomicBool,
 ) -> Result<SuiteOutcome, RunnerError> {
-    let wall = Instant::now();
     if opts.jobs == 0 {
         return Err(RunnerError::NoJobs);
     }
-    if suite.scenarios.is_empty() {
-        return Err(RunnerError::EmptySuite(suite.name.clone()));
-    }
-    let out_dir = opts.out_dir.clone();
-    std::fs::create_dir_all(&out_dir).map_err(|e| RunnerError::OutDir {
-        path: out_dir.clone(),
-        source: e,
-    })?;
-    let _lock = lock_out_dir(&out_dir)?;
-    let selected: Vec<&Scenario> = suite
-        .scenarios
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| opts.shard.is_none_or(|sh| k % sh.count == sh.index))
-        .map(|(_, s)| s)
-        .collect();
-    // An interrupt during setup stops it before the next scenario is prepared.
-    let prepared: Vec<Prepared> = selected
-        .iter()
-        .take_while(|_| !interrupt.load(Ordering::Relaxed))
-        .map(|s| Prepared::new(s))
-        .collect::<Result<_, _>>()?;
-    let mut pending: Vec<String> = selected.iter().map(|s| s.name.clone()).collect();
-    pending.sort();
-    // Recordings open before any physics runs, so an unwritable path or an unreachable viewer
-    // fails early; runs that share a recording name share one recorder.
-    let recordings = open_recordings(&prepared, &opts.rerun, &out_dir)?;
+    CheckedSuite::new(suite, opts.shard, interrupt)?.run(opts, interrupt)
+}
 
-    let physics_dt_s = prepared.first().map_or(0.001, |p| p.scenario.physics.dt_s);
-    let results = Mutex::new(SuiteResults {
-        schema_version: report::results::SCHEMA_VERSION,
-        suite: suite.name.clone(),
-        description: suite.description.clone(),
-        truckbench_version: env!("CARGO_PKG_VERSION").into(),
-        git_revision: git_revision(),
-        physics_dt_s,
-        shard: opts.shard.map(|s| format!("{}/{}", s.index, s.count)),
-        report: suite.report.clone(),
-        scenarios: suite.scenarios.iter().map(|s| s.name.clone()).collect(),
-        runs: Vec::new(),
-        not_finished: pending,
-        timing: TimingSection {
-            machine: machine(),
-            jobs: opts.jobs,
-            ..Default::default()
-        },
-    });
-    // Written before any physics runs: a shard killed from here on reads as incomplete.
-    if let Ok(res) = results.lock() {
-        res.write(&out_dir)?;
+/// A suite (or one shard of it) whose scenarios have all been checked, ready to run. The check
+/// reads every file and parses every road, so a bad file fails before any physics runs; the
+/// expensive part (road meshes, vehicle and controller set-up) waits until a worker starts a
+/// scenario, so what a pending scenario holds is its configuration and its road's key.
+pub struct CheckedSuite<'a> {
+    suite: &'a Suite,
+    shard: Option<Shard>,
+    selected: Vec<&'a Scenario>,
+    /// The scenarios to run, in suite order, each with its road. Empty after an interrupt
+    /// during the check.
+    planned: Vec<(&'a Scenario, RoadKey)>,
+    roads: RoadCache,
+    luts: LutCache,
+    started: Instant,
+}
+
+impl<'a> CheckedSuite<'a> {
+    /// Check every scenario of the shard. Roads are checked one at a time (parsed and checked
+    /// for meshing, never meshed) with the scenarios on each, so the check holds one road in
+    /// memory. An interrupt stops the check between scenarios, and then nothing runs.
+    pub fn new(
+        suite: &'a Suite,
+        shard: Option<Shard>,
+        interrupt: &AtomicBool,
+    ) -> Result<Self, RunnerError> {
+        let started = Instant::now();
+        if suite.scenarios.is_empty() {
+            return Err(RunnerError::EmptySuite(suite.name.clone()));
+        }
+        let selected: Vec<&Scenario> = suite
+            .scenarios
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| shard.is_none_or(|sh| k % sh.count == sh.index))
+            .map(|(_, s)| s)
+            .collect();
+        let stopped = || interrupt.load(Ordering::Relaxed);
+        // Each road file is read once however many scenarios name it.
+        let mut keys: HashMap<(&Path, &str), RoadKey> = HashMap::new();
+        let mut planned = Vec::with_capacity(selected.len());
+        for &s in &selected {
+            if stopped() {
+                break;
+            }
+            let key = match keys.entry((s.base_dir.as_path(), s.road.as_str())) {
+                Entry::Occupied(e) => e.get().clone(),
+                Entry::Vacant(e) => e
+                    .insert(RoadKey::of_file(&sim::road_file(&s.base_dir, &s.road)?)?)
+                    .clone(),
+            };
+            planned.push((s, key));
+        }
+        let mut groups: Vec<(&RoadKey, Vec<&Scenario>)> = Vec::new();
+        let mut group_of: HashMap<&RoadKey, usize> = HashMap::new();
+        for (s, key) in &planned {
+            let g = *group_of.entry(key).or_insert_with(|| {
+                groups.push((key, Vec::new()));
+                groups.len() - 1
+            });
+            groups[g].1.push(s);
+        }
+        let luts = LutCache::default();
+        for (key, scenarios) in groups {
+            if stopped() {
+                break;
+            }
+            let road = key.check()?;
+            for s in scenarios.into_iter().take_while(|_| !stopped()) {
+                sim::check(s, &road, &luts)?;
+            }
+        }
+        if stopped() {
+            planned.clear();
+        }
+        let roads = RoadCache::default();
+        for (_, key) in &planned {
+            roads.expect(key);
+        }
+        Ok(Self {
+            suite,
+            shard,
+            selected,
+            planned,
+            roads,
+            luts,
+            started,
+        })
     }
-    let multi = MultiProgress::new();
-    if !opts.progress {
-        multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let style = ProgressStyle::with_template("{prefix:>32} [{bar:30}] {percent:>3}% {msg}")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()
-        .map_err(|e| RunnerError::Threads {
-            jobs: opts.jobs,
+
+    /// Run the checked scenarios in parallel; `results.json` is written before the first run
+    /// and rewritten after each. A scenario whose set-up fails now (its road file changed since
+    /// the check, say) is reported and left unfinished; the others run on.
+    pub fn run(
+        &self,
+        opts: &RunOptions,
+        interrupt: &AtomicBool,
+    ) -> Result<SuiteOutcome, RunnerError> {
+        let suite = self.suite;
+        let out_dir = opts.out_dir.clone();
+        std::fs::create_dir_all(&out_dir).map_err(|e| RunnerError::OutDir {
+            path: out_dir.clone(),
             source: e,
         })?;
-    let errors: Mutex<Vec<RunnerError>> = Mutex::new(Vec::new());
-    pool.install(|| {
-        prepared.par_iter().for_each(|prep| {
-            if interrupt.load(Ordering::Relaxed) {
-                return;
+        let _lock = lock_out_dir(&out_dir)?;
+        let mut pending: Vec<String> = self.selected.iter().map(|s| s.name.clone()).collect();
+        pending.sort();
+        let recordings = plan_recordings(&self.planned, &opts.rerun, &out_dir)?;
+
+        let physics_dt_s = self.planned.first().map_or(0.001, |p| p.0.physics.dt_s);
+        let results = Mutex::new(SuiteResults {
+            schema_version: report::results::SCHEMA_VERSION,
+            suite: suite.name.clone(),
+            description: suite.description.clone(),
+            truckbench_version: env!("CARGO_PKG_VERSION").into(),
+            git_revision: git_revision(),
+            physics_dt_s,
+            shard: self.shard.map(|s| format!("{}/{}", s.index, s.count)),
+            report: suite.report.clone(),
+            scenarios: suite.scenarios.iter().map(|s| s.name.clone()).collect(),
+            runs: Vec::new(),
+            not_finished: pending,
+            timing: TimingSection {
+                machine: machine(),
+                jobs: opts.jobs,
+                ..Default::default()
+            },
+        });
+        // Written before any physics runs: a shard killed from here on reads as incomplete.
+        if let Ok(res) = results.lock() {
+            res.write(&out_dir)?;
+        }
+        let multi = MultiProgress::new();
+        if !opts.progress {
+            multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        let style = ProgressStyle::with_template("{prefix:>32} [{bar:30}] {percent:>3}% {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.jobs.max(1))
+            .build()
+            .map_err(|e| RunnerError::Threads {
+                jobs: opts.jobs,
+                source: e,
+            })?;
+        let errors: Mutex<Vec<RunnerError>> = Mutex::new(Vec::new());
+        let push_error = |e: RunnerError| {
+            if let Ok(mut v) = errors.lock() {
+                v.push(e);
             }
-            let bar = multi.add(ProgressBar::new(100));
-            bar.set_style(style.clone());
-            bar.set_prefix(prep.scenario.name.clone());
-            let outcome = crate::sim::run_with_progress(prep, interrupt, |frac| {
-                bar.set_position((frac * 100.0) as u64)
-            });
-            let out = match outcome {
-                Ok(o) => o,
-                Err(e) => {
-                    bar.abandon_with_message("error");
-                    if let Ok(mut v) = errors.lock() {
-                        v.push(e.into());
-                    }
+        };
+        pool.install(|| {
+            self.planned.par_iter().for_each(|(scenario, key)| {
+                // Held until this scenario is done with its road; the last lease drops it.
+                let lease = self.roads.lease(key);
+                if interrupt.load(Ordering::Relaxed) {
                     return;
                 }
-            };
-            if out.interrupted {
-                bar.abandon_with_message("interrupted");
-                return;
-            }
-            // A failed run says why: its first failure (e.g. the first lane departure).
-            bar.finish_with_message(match out.failures.first() {
-                None => "passed".to_string(),
-                Some(first) => format!("FAILED: {first}"),
-            });
-            let row = run_result(prep, &out);
-            let footer = footer_for(prep);
-            let mut side_errors: Vec<RunnerError> = Vec::new();
-            // Results first: plots and recordings are extras that must never cost the numbers.
-            if let Ok(mut res) = results.lock() {
-                res.not_finished.retain(|n| n != &row.name);
-                res.runs.push(row);
-                res.runs.sort_by(|a, b| a.name.cmp(&b.name));
-                res.timing.runs.insert(
-                    prep.scenario.name.clone(),
-                    serde_json::to_value(out.timing).unwrap_or_default(),
-                );
-                if let Err(e) = res.write(&out_dir) {
-                    side_errors.push(e.into());
-                }
-            }
-            if suite.report.run_plots {
-                let plots = out_dir.join("plots");
-                if let Err(e) = std::fs::create_dir_all(&plots)
-                    .map_err(|e| ReportError::Io {
-                        path: plots.clone(),
-                        source: e,
-                    })
-                    .and_then(|_| {
-                        report::plots::plot_run(
-                            &out.trace,
-                            &prep.road,
-                            &plots,
-                            &prep.scenario.name,
-                            &footer,
-                        )
-                        .map(|_| ())
-                    })
+                let bar = multi.add(ProgressBar::new(100));
+                bar.set_style(style.clone());
+                bar.set_prefix(scenario.name.clone());
+                let prep = match lease
+                    .get()
+                    .and_then(|road| Prepared::on_road(scenario, road, &self.luts))
                 {
+                    Ok(p) => p,
+                    Err(e) => {
+                        bar.abandon_with_message("set-up failed");
+                        push_error(RunnerError::Setup {
+                            scenario: scenario.name.clone(),
+                            source: e,
+                        });
+                        return;
+                    }
+                };
+                let outcome = crate::sim::run_with_progress(&prep, interrupt, |frac| {
+                    bar.set_position((frac * 100.0) as u64)
+                });
+                let out = match outcome {
+                    Ok(o) => o,
+                    Err(e) => {
+                        bar.abandon_with_message("error");
+                        push_error(e.into());
+                        return;
+                    }
+                };
+                if out.interrupted {
+                    bar.abandon_with_message("interrupted");
+                    return;
+                }
+                // A failed run says why: its first failure (e.g. the first lane departure).
+                bar.finish_with_message(match out.failures.first() {
+                    None => "passed".to_string(),
+                    Some(first) => format!("FAILED: {first}"),
+                });
+                let row = run_result(&prep, &out);
+                let footer = footer_for(&prep);
+                let mut side_errors: Vec<RunnerError> = Vec::new();
+                // Results first: plots and recordings are extras that must never cost the numbers.
+                if let Ok(mut res) = results.lock() {
+                    res.not_finished.retain(|n| n != &row.name);
+                    res.runs.push(row);
+                    res.runs.sort_by(|a, b| a.name.cmp(&b.name));
+                    res.timing.runs.insert(
+                        prep.scenario.name.clone(),
+                        serde_json::to_value(out.timing).unwrap_or_default(),
+                    );
+                    if let Err(e) = res.write(&out_dir) {
+                        side_errors.push(e.into());
+                    }
+                }
+                if suite.report.run_plots {
+                    let plots = out_dir.join("plots");
+                    if let Err(e) = std::fs::create_dir_all(&plots)
+                        .map_err(|e| ReportError::Io {
+                            path: plots.clone(),
+                            source: e,
+                        })
+                        .and_then(|_| {
+                            report::plots::plot_run(
+                                &out.trace,
+                                &prep.road,
+                                &plots,
+                                &prep.scenario.name,
+                                &footer,
+                            )
+                            .map(|_| ())
+                        })
+                    {
+                        side_errors.push(e.into());
+                    }
+                }
+                if let Err(e) = record(&recordings, &opts.rerun, &out_dir, &prep, &out) {
                     side_errors.push(e.into());
                 }
-            }
-            if let Err(e) = record(&recordings, prep, &out) {
-                side_errors.push(e.into());
-            }
-            if let Ok(mut v) = errors.lock() {
-                v.extend(side_errors);
-            }
+                if let Ok(mut v) = errors.lock() {
+                    v.extend(side_errors);
+                }
+            });
         });
-    });
-    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
-    results.timing.total_wall_s = wall.elapsed().as_secs_f64();
-    let mut not_finished: Vec<String> = selected
-        .iter()
-        .map(|s| s.name.clone())
-        .filter(|n| results.runs.iter().all(|r| &r.name != n))
-        .collect();
-    not_finished.sort();
-    results.not_finished = not_finished;
-    results.write(&out_dir)?;
-    let figure_errors = report::write_report(&results, &out_dir)?;
-    let mut errors = errors.into_inner().unwrap_or_else(|p| p.into_inner());
-    errors.extend(figure_errors.into_iter().map(RunnerError::from));
-    if let Some(e) = errors.into_iter().next() {
-        return Err(e);
+        let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+        results.timing.total_wall_s = self.started.elapsed().as_secs_f64();
+        let mut not_finished: Vec<String> = self
+            .selected
+            .iter()
+            .map(|s| s.name.clone())
+            .filter(|n| results.runs.iter().all(|r| &r.name != n))
+            .collect();
+        not_finished.sort();
+        results.not_finished = not_finished;
+        results.write(&out_dir)?;
+        let figure_errors = report::write_report(&results, &out_dir)?;
+        let mut errors = errors.into_inner().unwrap_or_else(|p| p.into_inner());
+        errors.extend(figure_errors.into_iter().map(RunnerError::from));
+        if let Some(e) = errors.into_iter().next() {
+            return Err(e);
+        }
+        Ok(SuiteOutcome {
+            results,
+            out_dir,
+            interrupted: interrupt.load(Ordering::Relaxed),
+            roads_built: self.roads.builds(),
+        })
     }
-    Ok(SuiteOutcome {
-        results,
-        out_dir,
-        interrupted: interrupt.load(Ordering::Relaxed),
-    })
 }
 
 /// Name of the lock file in an output directory.
@@ -464,9 +573,12 @@ fn lock_out_dir(out_dir: &Path) -> Result<std::fs::File, RunnerError> {
     }
 }
 
-/// A recorder shared by the runs of one recording group, closed when its last run is logged.
+/// A recorder shared by the runs of one recording group. It opens when the group's first run
+/// finishes (open recorders hold their road's geometry, so opening all of them up front grew
+/// with the suite) and closes when its last run is logged.
 struct Recording {
     recorder: Option<Recorder>,
+    road_logged: bool,
     remaining: usize,
 }
 
@@ -474,48 +586,64 @@ fn recording_key(s: &Scenario) -> &str {
     s.recording.as_deref().unwrap_or(&s.name)
 }
 
-fn open_recordings(
-    prepared: &[Prepared],
+/// The recording groups of the planned runs. One sink opens now, so an unwritable output
+/// directory, a missing `rerun` executable or an unreachable viewer fails before any physics
+/// runs; `off` has no groups.
+fn plan_recordings(
+    planned: &[(&Scenario, RoadKey)],
     mode: &RerunMode,
     out_dir: &Path,
 ) -> Result<BTreeMap<String, Mutex<Recording>>, RunnerError> {
     let mut out: BTreeMap<String, Mutex<Recording>> = BTreeMap::new();
-    for prep in prepared {
-        let key = recording_key(&prep.scenario);
-        if let Some(g) = out.get_mut(key) {
-            if let Ok(g) = g.get_mut() {
-                g.remaining += 1;
-            }
-            continue;
+    if *mode == RerunMode::Off {
+        return Ok(out);
+    }
+    for (s, _) in planned {
+        if let Ok(g) = out
+            .entry(recording_key(s).to_string())
+            .or_insert_with(|| {
+                Mutex::new(Recording {
+                    recorder: None,
+                    road_logged: false,
+                    remaining: 0,
+                })
+            })
+            .get_mut()
+        {
+            g.remaining += 1;
         }
-        let mut recorder = Recorder::open(mode, out_dir, key)?;
-        if let Some(r) = recorder.as_mut() {
-            r.log_road(&prep.road, &prep.mesh)?;
-        }
-        out.insert(
-            key.to_string(),
-            Mutex::new(Recording {
-                recorder,
-                remaining: 1,
-            }),
-        );
+    }
+    if let Some((key, group)) = out.iter_mut().next()
+        && let Ok(g) = group.get_mut()
+    {
+        g.recorder = Recorder::open(mode, out_dir, key)?;
     }
     Ok(out)
 }
 
 fn record(
     recordings: &BTreeMap<String, Mutex<Recording>>,
+    mode: &RerunMode,
+    out_dir: &Path,
     prep: &Prepared,
     out: &RunOutput,
 ) -> Result<(), RecordError> {
-    let Some(group) = recordings.get(recording_key(&prep.scenario)) else {
+    let key = recording_key(&prep.scenario);
+    let Some(group) = recordings.get(key) else {
         return Ok(());
     };
     let Ok(mut g) = group.lock() else {
         return Ok(());
     };
     g.remaining = g.remaining.saturating_sub(1);
+    if g.recorder.is_none() {
+        g.recorder = Recorder::open(mode, out_dir, key)?;
+    }
+    let first = !g.road_logged;
     if let Some(r) = g.recorder.as_mut() {
+        if first {
+            r.log_road(&prep.road, &prep.mesh)?;
+        }
         r.log_run(
             &prep.scenario.name,
             &out.trace,
@@ -523,6 +651,7 @@ fn record(
             &prep.road,
         )?;
     }
+    g.road_logged = true;
     if g.remaining == 0
         && let Some(r) = g.recorder.take()
     {

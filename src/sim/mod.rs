@@ -5,13 +5,16 @@ mod corners;
 pub mod disturbance;
 mod run;
 mod scenario;
+pub mod shared;
 mod trace;
 
 use std::path::PathBuf;
 
 pub use corners::{CORNERS, UNITS};
 pub(crate) use run::relative_note;
-pub use run::{CONTROL_DT_S, Prepared, RunOutput, body_boxes, load_road, run, run_with_progress};
+pub use run::{
+    CONTROL_DT_S, Prepared, RunOutput, body_boxes, check, road_file, run, run_with_progress,
+};
 pub use scenario::{
     DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, crate_root,
     resolve_path, suites_dir,

@@ -1,7 +1,7 @@
 //! The closed loop of one scenario: physics every tick, controllers every 10 ms, one trace
 //! sample per controller tick.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -10,6 +10,7 @@ use nalgebra::{Point2, Point3};
 
 use super::disturbance::Sensor;
 use super::scenario::Scenario;
+use super::shared::{BuiltRoad, LutCache, RoadKey};
 use super::{BodyBoxes, Box3, Event, EventKind, Pose, SimError, Trace, TraceSample};
 use crate::control::speed::{
     LongitudinalParams, SpeedControlConfig, SpeedController, SpeedSchedule,
@@ -17,10 +18,9 @@ use crate::control::speed::{
 use crate::control::{
     ControlGeometry, CurvatureToSteer, LateralController, Observation, TrackingPoint,
 };
-use crate::lut::LutMap;
 use crate::metrics::{ScenarioMetrics, Timing};
-use crate::road::mesh::{MeshOptions, RoadMesh};
-use crate::road::{Road, shipped};
+use crate::road::mesh::RoadMesh;
+use crate::road::{Road, shipped_path};
 use crate::vehicle::tyre::G_MPS2;
 use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 
@@ -35,8 +35,9 @@ const COURSE_MIN_SPEED_MPS: f64 = 2.0;
 /// Everything needed to run a scenario, loaded and checked before the clock starts.
 pub struct Prepared {
     pub scenario: Scenario,
+    /// Shared with the other scenarios of a suite on the same road.
     pub road: Arc<Road>,
-    pub mesh: RoadMesh,
+    pub mesh: Arc<RoadMesh>,
     pub params: VehicleParams,
     pub map: Option<Arc<dyn CurvatureToSteer>>,
     pub speed: SpeedSchedule,
@@ -60,12 +61,12 @@ pub struct RunOutput {
     pub interrupted: bool,
 }
 
-/// Load the road: a path to a road file (relative to `base_dir`), or a shipped name. Anything
-/// that looks like a path (a separator or a .csv/.json ending) must be a file.
-pub fn load_road(base_dir: &Path, name_or_path: &str) -> Result<Road, SimError> {
+/// The file of a road: a path to a road file (relative to `base_dir`), or a shipped name.
+/// Anything that looks like a path (a separator or a .csv/.json ending) must be a file.
+pub fn road_file(base_dir: &Path, name_or_path: &str) -> Result<PathBuf, SimError> {
     let path = super::scenario::resolve_path(base_dir, name_or_path);
     if path.is_file() {
-        return Ok(Road::from_file(&path)?);
+        return Ok(path);
     }
     let looks_like_path = name_or_path.contains(['/', '\\'])
         || [".csv", ".json"]
@@ -78,7 +79,7 @@ pub fn load_road(base_dir: &Path, name_or_path: &str) -> Result<Road, SimError> 
             relative_note(base_dir, name_or_path)
         )));
     }
-    Ok(shipped(name_or_path)?)
+    Ok(shipped_path(name_or_path)?)
 }
 
 /// For errors about a missing relative path: what it was relative to.
@@ -98,7 +99,52 @@ pub(crate) fn relative_note(base_dir: &Path, p: &str) -> String {
 }
 
 impl Prepared {
+    /// Load and check everything a scenario needs, its road included.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let road = RoadKey::of_file(&road_file(&scenario.base_dir, &scenario.road)?)?.build()?;
+        Self::on_road(scenario, road, &LutCache::default())
+    }
+
+    /// A scenario on a road already built (shared by a suite's runs on it), its table from
+    /// `luts`.
+    pub fn on_road(
+        scenario: &Scenario,
+        road: BuiltRoad,
+        luts: &LutCache,
+    ) -> Result<Self, SimError> {
+        let setup = Setup::new(scenario, &road.road, luts)?;
+        Ok(Self {
+            scenario: scenario.clone(),
+            road: road.road,
+            mesh: road.mesh,
+            params: setup.params,
+            map: setup.map,
+            speed: setup.speed,
+            start_station_m: setup.start_station_m,
+            end_station_m: setup.end_station_m,
+            time_limit_s: setup.time_limit_s,
+        })
+    }
+}
+
+/// Check a scenario against its road (parsed, not meshed): every error [`Prepared::on_road`]
+/// would report, so a suite refuses a bad scenario before any run.
+pub fn check(scenario: &Scenario, road: &Road, luts: &LutCache) -> Result<(), SimError> {
+    Setup::new(scenario, road, luts).map(drop)
+}
+
+/// What a run needs besides its road, read and checked against the road.
+struct Setup {
+    params: VehicleParams,
+    map: Option<Arc<dyn CurvatureToSteer>>,
+    speed: SpeedSchedule,
+    start_station_m: f64,
+    end_station_m: f64,
+    time_limit_s: f64,
+}
+
+impl Setup {
+    fn new(scenario: &Scenario, road: &Road, luts: &LutCache) -> Result<Self, SimError> {
         if !(scenario.course_filter_s >= 0.0 && scenario.course_filter_s.is_finite()) {
             return Err(SimError::Config(format!(
                 "scenario '{}': course_filter_s must be ≥ 0 s and finite, got {}",
@@ -121,8 +167,6 @@ impl Prepared {
                 scenario.name
             )));
         }
-        let road = load_road(&scenario.base_dir, &scenario.road)?;
-        let mesh = RoadMesh::build(&road, &MeshOptions::default())?;
         scenario
             .disturbances
             .validate()
@@ -134,15 +178,15 @@ impl Prepared {
         let mut params = VehicleParams::from_file(&vehicle_path)?;
         scenario.disturbances.apply_to_vehicle(&mut params);
         let map: Option<Arc<dyn CurvatureToSteer>> = match &scenario.lut {
-            Some(p) => Some(Arc::new(LutMap::load(&scenario.resolve(p), &vehicle_path)?)),
+            Some(p) => Some(luts.get(&scenario.resolve(p), &vehicle_path)?),
             None => None,
         };
         // Build once here so a bad controller config fails before any physics runs.
         scenario
             .controller
             .build(&control_geometry(&params), map.clone())?;
-        let speed = scenario.speed.schedule(&road, &scenario.base_dir)?;
-        let (start_station_m, end_station_m) = run_span(scenario, &road, &params)?;
+        let speed = scenario.speed.schedule(road, &scenario.base_dir)?;
+        let (start_station_m, end_station_m) = run_span(scenario, road, &params)?;
         check_speeds(scenario, &speed, &params, start_station_m, end_station_m)?;
         let time_limit_s = match scenario.time_limit_s {
             Some(t) => t,
@@ -152,9 +196,6 @@ impl Prepared {
             }
         };
         Ok(Self {
-            scenario: scenario.clone(),
-            road: Arc::new(road),
-            mesh,
             params,
             map,
             speed,
