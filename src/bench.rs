@@ -41,13 +41,17 @@ pub struct BenchReport {
 
 impl BenchReport {
     /// Closed-loop rows costing more than [`MAX_REFERENCE_RATIO`] reference steps per physics
-    /// step; targets are reported, not enforced.
+    /// step, and a suite memory growth per pending scenario of [`MAX_MB_PER_PENDING_SCENARIO`]
+    /// or more; other targets are reported, not enforced.
     pub fn hard_failures(&self) -> Vec<&BenchRow> {
         self.rows
             .iter()
             .filter(|r| {
-                r.name.starts_with("closed loop")
-                    && r.reference_ratio.is_some_and(|x| x > MAX_REFERENCE_RATIO)
+                let slow = r.name.starts_with("closed loop")
+                    && r.reference_ratio.is_some_and(|x| x > MAX_REFERENCE_RATIO);
+                let grows = r.name.starts_with(MEMORY_PER_PENDING)
+                    && r.value >= MAX_MB_PER_PENDING_SCENARIO;
+                slow || grows
             })
             .collect()
     }
@@ -143,6 +147,64 @@ fn peak_rss_mb() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
+}
+
+/// Start a new peak: Linux resets the process's high-water mark to its current resident size
+/// when `5` is written to `/proc/self/clear_refs`. False where that is not available.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// Name of the row with a suite's memory growth per pending scenario.
+const MEMORY_PER_PENDING: &str = "suite memory per pending scenario";
+/// Scenarios in the memory sweeps: short runs (60 m) on I-84, the largest shipped road.
+const SMALL_SWEEP: usize = 20;
+const LARGE_SWEEP: usize = 200;
+/// At this growth of a suite's peak memory per scenario, MB (10⁶ bytes), or more, the suite
+/// holds something per pending scenario that it should build when the scenario runs (a road and
+/// its mesh were 3.6 MB per pending I-84 scenario); a hard failure of the full bench (the sweeps
+/// do not run with `--quick`). Measured 0.05 MB per scenario in a fresh process and 0.23-0.26 MB
+/// in the bench's (whose heap the runs before have grown), so the limit holds a 4x margin.
+pub const MAX_MB_PER_PENDING_SCENARIO: f64 = 1.0;
+const MB_PER_MIB: f64 = 1.048_576;
+
+/// Peak resident memory of a sweep of `n` short I-84 runs (2 jobs, recordings and plots off),
+/// MiB, with the roads it built; `None` where the peak cannot be reset.
+fn sweep_peak_rss(
+    n: usize,
+    base: &Scenario,
+    never: &AtomicBool,
+) -> Result<Option<(f64, usize)>, RunnerError> {
+    let suite = Suite {
+        name: format!("bench_memory_{n}"),
+        description: "memory sweep".into(),
+        scenarios: (0..n)
+            .map(|i| Scenario {
+                name: format!("sweep_{i:04}"),
+                ..base.clone()
+            })
+            .collect(),
+        report: sim::ReportSpec::default(),
+    };
+    let dir = std::env::temp_dir().join(format!(
+        "truckbench-bench-memory-{n}-{}",
+        std::process::id()
+    ));
+    let opts = RunOptions {
+        out_dir: dir.clone(),
+        jobs: 2,
+        shard: None,
+        rerun: crate::record::RerunMode::Off,
+        progress: false,
+    };
+    if !reset_peak_rss() {
+        return Ok(None);
+    }
+    let outcome = runner::run_suite(&suite, &opts, never);
+    let peak = peak_rss_mb();
+    let _ = std::fs::remove_dir_all(&dir);
+    let roads_built = outcome?.roads_built;
+    Ok(peak.map(|mb| (mb, roads_built)))
 }
 
 /// Run the benchmark set; `quick` shortens every run (CI).
@@ -257,6 +319,7 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
         }
     }
 
+    let mut process_peak_mb = None;
     if !quick {
         let suite = Suite::load("quick")?;
         let dir =
@@ -280,8 +343,45 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
             target: Some("< 120 s".into()),
             pass: Some(wall < 120.0),
         });
+        let mut base = scenario("sweep", "tractor_semitrailer", clothoid.clone(), 60.0)?;
+        base.end_station_m = Some(60.0);
+        base.metrics.settle_s = 1.0;
+        // The sweeps reset the high-water mark; the process's own peak is kept from before.
+        process_peak_mb = peak_rss_mb();
+        let small = sweep_peak_rss(SMALL_SWEEP, &base, &never)?;
+        let large = sweep_peak_rss(LARGE_SWEEP, &base, &never)?;
+        if let (Some((small_mb, _)), Some((large_mb, roads_built))) = (small, large) {
+            for (n, mb) in [(SMALL_SWEEP, small_mb), (LARGE_SWEEP, large_mb)] {
+                rows.push(BenchRow {
+                    name: format!("suite peak memory, {n} short I-84 runs, 2 jobs"),
+                    value: mb,
+                    unit: "MiB".into(),
+                    reference_ratio: None,
+                    target: None,
+                    pass: None,
+                });
+            }
+            let per_mb = (large_mb - small_mb) * MB_PER_MIB / (LARGE_SWEEP - SMALL_SWEEP) as f64;
+            rows.push(BenchRow {
+                name: format!("{MEMORY_PER_PENDING} ({LARGE_SWEEP} vs {SMALL_SWEEP} runs)"),
+                value: per_mb,
+                unit: "MB".into(),
+                reference_ratio: None,
+                target: Some(format!("< {MAX_MB_PER_PENDING_SCENARIO} MB (hard limit)")),
+                pass: Some(per_mb < MAX_MB_PER_PENDING_SCENARIO),
+            });
+            rows.push(BenchRow {
+                name: format!("roads built for the {LARGE_SWEEP} runs on one road"),
+                value: roads_built as f64,
+                unit: "builds".into(),
+                reference_ratio: None,
+                target: Some("1".into()),
+                pass: Some(roads_built == 1),
+            });
+        }
     }
-    if let Some(mb) = peak_rss_mb() {
+    let now_mb = peak_rss_mb();
+    if let Some(mb) = now_mb.map(|now| process_peak_mb.map_or(now, |p: f64| p.max(now))) {
         rows.push(BenchRow {
             name: "peak memory (resident)".into(),
             value: mb,

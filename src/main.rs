@@ -289,13 +289,21 @@ fn main() -> Result<ExitCode> {
             let bad = report.hard_failures();
             if !bad.is_empty() {
                 for r in bad {
-                    eprintln!(
-                        "FAIL: {} = {:.1}, {:.0} reference steps per physics step (limit {})",
-                        r.name,
-                        r.value,
-                        r.reference_ratio.unwrap_or(f64::NAN),
-                        truckbench::bench::MAX_REFERENCE_RATIO
-                    );
+                    match r.reference_ratio {
+                        Some(ratio) => eprintln!(
+                            "FAIL: {} = {:.1}, {ratio:.0} reference steps per physics step (limit {})",
+                            r.name,
+                            r.value,
+                            truckbench::bench::MAX_REFERENCE_RATIO
+                        ),
+                        None => eprintln!(
+                            "FAIL: {} = {:.3} {} (target {})",
+                            r.name,
+                            r.value,
+                            r.unit,
+                            r.target.as_deref().unwrap_or("none")
+                        ),
+                    }
                 }
                 return Ok(ExitCode::FAILURE);
             }
