@@ -955,7 +955,13 @@ fn cli_cases(c: &mut Cases) {
 fn lut_cases(c: &mut Cases) {
     let good =
         std::fs::read_to_string(Path::new(ROOT).join("vehicles/tractor_4x2.lut.json")).unwrap();
-    let table: serde_json::Value = serde_json::from_str(&good).unwrap();
+    // The edits below are checked as tables without a content hash (older or third-party
+    // tables): the structural and physical checks must catch them. A hashed table that was
+    // edited is refused by its hash first (`lut_edited_after_hash`).
+    let mut table: serde_json::Value = serde_json::from_str(&good).unwrap();
+    if let Some(t) = table.as_object_mut() {
+        t.remove("content_sha256");
+    }
     c.lut("lut_empty", "", &["1:"]);
     c.add(
         "lut_plot_missing",

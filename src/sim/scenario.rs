@@ -380,10 +380,6 @@ fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<Value>, String> {
             let mut v = base.clone();
             let mut cur = &mut v;
             for k in &keys {
-                // A missing parent (`disturbances` absent) is created, as JSON would nest it.
-                if cur.is_null() {
-                    *cur = Value::Object(Default::default());
-                }
                 cur = cur
                     .as_object_mut()
                     .ok_or_else(|| {
