@@ -38,6 +38,8 @@ fn a_table_whose_curvature_falls_as_steer_rises_is_refused_naming_the_cell() {
     let dir = scratch("lut_monotone");
     let path = dir.join("t.lut.json");
     let mut t = shipped_table();
+    // A table without a content hash (older or third-party): the physical check must catch it.
+    t.content_sha256 = None;
     let k0 = t.rows[2].cells[0].points[0].curvature_1pm.unwrap();
     t.rows[2].cells[1].points[0].curvature_1pm = Some(0.5 * k0);
     std::fs::write(&path, serde_json::to_string_pretty(&t).unwrap()).unwrap();
