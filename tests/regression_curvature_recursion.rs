@@ -8,7 +8,6 @@ mod support;
 use nalgebra::Point2;
 use truckbench::control::{
     ClothoidConfig, ControlGeometry, ControllerConfig, FallbackLookahead, LateralController,
-    Observation,
 };
 use truckbench::road::Road;
 
@@ -24,17 +23,12 @@ fn commands(cfg: ClothoidConfig, offset_m: f64, steps: usize) -> Vec<f64> {
         .unwrap();
     (0..steps)
         .map(|k| {
-            let obs = Observation {
-                time_s: k as f64 * 0.01,
-                position: Point2::new(100.0, offset_m),
-                heading_rad: 0.0,
-                body_heading_rad: 0.0,
-                speed_mps: V_MPS,
-                yaw_rate_radps: 0.0,
-                steer_measured_rad: 0.0,
-                articulation_rad: 0.0,
-                road: &road,
-            };
+            let obs = support::observation_heading_east(
+                &road,
+                k as f64 * 0.01,
+                Point2::new(100.0, offset_m),
+                V_MPS,
+            );
             c.step(&obs).unwrap();
             c.internals().curvature_cmd_1pm.unwrap()
         })

@@ -220,12 +220,21 @@ pub struct ClothoidConfig {
     /// at 80 km/h after 12 s: command steer-rate RMS 0.215 → 0.003 rad/s, rate limit active
     /// 8.8 s → 0 s of 40 s.
     pub preview_s: f64,
-    /// Floor on the lookahead as a preview time, L ≥ v·T [ENG]; 0 s (off) keeps the published
-    /// distance ranges alone. The loop's time scale is L/v, and it must stay well above the
-    /// steering actuator's delay and lag (0.15 s). Measured on the rapier semitrailer, FHWA lane
-    /// change at 80 km/h, steer axle: the published 6–13 m (0.3–0.6 s) and floors up to 0.7 s
-    /// leave the lane; 0.8 s holds (SA RMS 0.26 m), 1.0 s holds every tracking point 0–3.5 m
-    /// (SA 0.23 m) and is what `benches/suites/paper.json` uses there.
+    /// Floor on the lookahead as a preview time [ENG]; 0 s (off) keeps the published distance
+    /// ranges alone. When v·T is above a range's lower end the whole range moves up by the
+    /// difference, so each class keeps its width and rate control keeps working inside it (a
+    /// floor that clipped both ends collapsed every range to v·T at speed). The loop's time
+    /// scale is L/v, and it must stay well above the steering actuator's delay and lag
+    /// (0.15 s), which the published 6–13 m (0.3–0.6 s at 80 km/h) do not.
+    ///
+    /// Measured on the rapier semitrailer, FHWA lane change at 80 km/h on its fixed lane lines
+    /// (minimum margin of any body corner, tracking point 0 / 1.5 / 3.5 m behind the steer
+    /// axle): 0 s −0.37 / −0.60 / −1.02 m, 1.0 s −0.19 / −0.36 / −0.63 m, 1.6 s with
+    /// `latency_compensation_s` 0.45 and `lead.tau_zero_s` 0.8 +0.18 / +0.16 / +0.07 m. The
+    /// longer lookahead costs the curved roads: 1.0 s everywhere raises the I-5 steer-axle RMS
+    /// from 0.023 to 0.061 m and ISO 3888-1 leaves its cones, because the stiffness of the
+    /// position loop falls as 1/L². So the default stays 0 and `benches/suites/paper.json`
+    /// sets 1.0 s for the FHWA runs only.
     pub min_lookahead_time_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
@@ -450,11 +459,11 @@ impl ClothoidController {
 
     /// Lookahead L_d and the range candidates are clipped to: the class range
     /// (docs/design/controller.md §4–§5) or, without classes, the fallback range
-    /// (docs/design/controller.md §3.3); raised to the preview-time floor.
+    /// (docs/design/controller.md §3.3); shifted up to the preview-time floor.
     fn lookahead(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
         let (l_d, (lo, hi)) = self.lookahead_in_range(obs, s_c, cte_m);
-        let floor = self.cfg.min_lookahead_time_s * obs.speed_mps.abs();
-        (l_d.max(floor), (lo.max(floor), hi.max(floor)))
+        let shift = (self.cfg.min_lookahead_time_s * obs.speed_mps.abs() - lo).max(0.0);
+        (l_d + shift, (lo + shift, hi + shift))
     }
 
     fn lookahead_in_range(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
