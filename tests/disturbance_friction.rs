@@ -1,28 +1,14 @@
 //! Friction zones: the wheels' rays read μ from the triangle they hit, so a low-μ patch or a
 //! μ-split acts exactly where the scenario puts it.
 
-use std::sync::atomic::AtomicBool;
+mod support;
 
 use truckbench::road::mesh::{FrictionZone, MeshOptions, RoadMesh, ZoneSide};
 use truckbench::road::shipped;
-use truckbench::sim::{Prepared, RunOutput, Scenario, run};
+use truckbench::sim::{Prepared, RunOutput, Scenario};
 
 fn circle_run(zones: serde_json::Value) -> RunOutput {
-    // 200 m curve at 60 km/h: 0.14 g, well inside dry asphalt (0.85), beyond ice at 0.1. Not the
-    // shipped 3-lap circle: where a road overlaps itself a wheel's ray may hit either lap's
-    // triangles, so zones by station are ambiguous there.
-    let v = serde_json::json!({
-        "name": "circle_friction",
-        "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
-        "vehicle": "vehicles/tractor_semitrailer.json",
-        "lut": "vehicles/tractor_semitrailer.lut.json",
-        "controller": { "type": "clothoid", "curvature_map": { "type": "lut" } },
-        "speed": { "type": "constant", "kmh": 60 },
-        "duration_s": 25.0,
-        "disturbances": { "friction_zones": zones }
-    });
-    let scn: Scenario = serde_json::from_value(v).unwrap();
-    run(&Prepared::new(&scn).unwrap(), &AtomicBool::new(false)).unwrap()
+    support::half_circle_run(serde_json::json!({ "friction_zones": zones }), 25.0)
 }
 
 #[test]

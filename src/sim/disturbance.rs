@@ -32,6 +32,36 @@ pub struct Disturbances {
     /// centreline (μ-split); later zones win where they overlap. Outside them the road's 0.85.
     #[serde(default)]
     pub friction_zones: Vec<FrictionZone>,
+    /// A plant that differs from the vehicle file the controller, its LUT and the speed
+    /// controller were made for: other payload, other tyres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleDisturbance>,
+}
+
+/// Model error of the plant. The controllers keep the vehicle file's values; only the
+/// simulated vehicle changes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleDisturbance {
+    /// Semitrailer payload, kg, replacing the file's (0 = empty; up to 30 000 kg). The file's
+    /// laden CG is read as the CG of both tare and payload; the new payload sits at
+    /// `trailer_payload_cg_x_m` / `trailer_payload_cg_height_m`, the laden CG moves to the mass
+    /// average, and the inertia keeps the file's radii of gyration plus the parallel-axis terms
+    /// of both parts about the new CG.
+    #[serde(default)]
+    pub trailer_payload_kg: Option<f64>,
+    /// Payload CG behind the kingpin, m; default the file's laden CG. Must lie on the trailer
+    /// body.
+    #[serde(default)]
+    pub trailer_payload_cg_x_m: Option<f64>,
+    /// Payload CG height above the ground, m; default the file's laden CG height. Must lie
+    /// between the body's floor and roof.
+    #[serde(default)]
+    pub trailer_payload_cg_height_m: Option<f64>,
+    /// Factor on every tyre's cornering stiffness, e.g. 0.8 and 1.2 for ±20 % (tyre
+    /// wear, pressure, temperature); the relaxation length scales with it. In (0, 3].
+    #[serde(default)]
+    pub cornering_stiffness_scale: Option<f64>,
 }
 
 /// A horizontal wind, uniform in space: steady part plus an optional gust of the same direction.
@@ -224,6 +254,24 @@ impl Disturbances {
                 });
             }
         }
+        if let Some(v) = &self.vehicle {
+            if let Some(m) = v.trailer_payload_kg
+                && !(0.0..=30_000.0).contains(&m)
+            {
+                return Err(DisturbanceError {
+                    field: "vehicle.trailer_payload_kg".into(),
+                    message: format!("must be within 0 … 30000 kg, got {m}"),
+                });
+            }
+            if let Some(k) = v.cornering_stiffness_scale
+                && !(k > 0.0 && k <= 3.0)
+            {
+                return Err(DisturbanceError {
+                    field: "vehicle.cornering_stiffness_scale".into(),
+                    message: format!("must be in (0, 3], got {k}"),
+                });
+            }
+        }
         if let Some(a) = &self.actuation {
             for (field, v) in [
                 ("actuation.steer_delay_s", a.steer_delay_s),
@@ -243,6 +291,75 @@ impl Disturbances {
             }
         }
         Ok(())
+    }
+
+    /// The vehicle the plant simulates: `nominal` (the file, as the controllers know it) with
+    /// the trailer payload of [`VehicleDisturbance`] (the cornering-stiffness factor acts in
+    /// the plant, [`crate::vehicle::Plant::scale_cornering_stiffness`]).
+    pub fn plant_vehicle(
+        &self,
+        nominal: &VehicleParams,
+    ) -> Result<VehicleParams, DisturbanceError> {
+        let mut p = nominal.clone();
+        let Some(v) = &self.vehicle else {
+            return Ok(p);
+        };
+        if v.trailer_payload_kg.is_none()
+            && v.trailer_payload_cg_x_m.is_none()
+            && v.trailer_payload_cg_height_m.is_none()
+        {
+            return Ok(p);
+        }
+        let Some(tr) = p.trailer.as_mut() else {
+            return Err(DisturbanceError {
+                field: "vehicle.trailer_payload_kg".into(),
+                message: "the vehicle has no trailer".into(),
+            });
+        };
+        let (x0, z0) = (tr.cg_x_m, tr.cg_height_m);
+        let (xp, zp) = (
+            v.trailer_payload_cg_x_m.unwrap_or(x0),
+            v.trailer_payload_cg_height_m.unwrap_or(z0),
+        );
+        let b = &tr.body;
+        let (body_from_m, body_to_m) = (-b.front_m, b.length_m - b.front_m);
+        if !(xp >= body_from_m && xp <= body_to_m) {
+            return Err(DisturbanceError {
+                field: "vehicle.trailer_payload_cg_x_m".into(),
+                message: format!(
+                    "must lie on the trailer body, {body_from_m} … {body_to_m} m behind the kingpin, got {xp}"
+                ),
+            });
+        }
+        let (roof_m, floor_m) = (b.floor_height_m + b.height_m, b.floor_height_m);
+        if !(zp >= floor_m && zp <= roof_m) {
+            return Err(DisturbanceError {
+                field: "vehicle.trailer_payload_cg_height_m".into(),
+                message: format!(
+                    "must lie between the floor {floor_m} m and the roof {roof_m} m, got {zp}"
+                ),
+            });
+        }
+        let tare = tr.tare_kg;
+        let m0 = tare + tr.payload_kg;
+        let payload = v.trailer_payload_kg.unwrap_or(tr.payload_kg);
+        let m = tare + payload;
+        let (x, z) = (
+            (tare * x0 + payload * xp) / m,
+            (tare * z0 + payload * zp) / m,
+        );
+        // The laden trailer keeps the file's radii of gyration; the parallel-axis terms add the
+        // offsets of tare and payload from the new CG (none when nothing moved).
+        let k = m / m0;
+        let (dxt, dzt, dxp, dzp) = (x0 - x, z0 - z, xp - x, zp - z);
+        let i = &mut tr.inertia_kgm2;
+        i.xx = k * i.xx + tare * dzt * dzt + payload * dzp * dzp;
+        i.yy = k * i.yy + tare * (dxt * dxt + dzt * dzt) + payload * (dxp * dxp + dzp * dzp);
+        i.zz = k * i.zz + tare * dxt * dxt + payload * dxp * dxp;
+        tr.payload_kg = payload;
+        tr.cg_x_m = x;
+        tr.cg_height_m = z;
+        Ok(p)
     }
 
     /// The vehicle as disturbed: actuator values replaced.

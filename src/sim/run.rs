@@ -177,6 +177,14 @@ impl Setup {
         let vehicle_path = scenario.resolve(&scenario.vehicle);
         let mut params = VehicleParams::from_file(&vehicle_path)?;
         scenario.disturbances.apply_to_vehicle(&mut params);
+        // Refuse a payload the vehicle cannot carry before any physics runs.
+        scenario
+            .disturbances
+            .plant_vehicle(&params)
+            .map_err(|source| SimError::Disturbance {
+                scenario: scenario.name.clone(),
+                source,
+            })?;
         let map: Option<Arc<dyn CurvatureToSteer>> = match &scenario.lut {
             Some(p) => Some(luts.get(&scenario.resolve(p), &vehicle_path)?),
             None => None,
@@ -482,8 +490,15 @@ pub fn run_with_progress(
         start.position.y + n.y * scn.initial_offset_m,
     );
     let target0 = prep.speed.target_mps(start_station);
+    let plant_params = scn
+        .disturbances
+        .plant_vehicle(&prep.params)
+        .map_err(|source| SimError::Disturbance {
+            scenario: scn.name.clone(),
+            source,
+        })?;
     let mut plant = Plant::new(
-        &prep.params,
+        &plant_params,
         prep.mesh.colliders()?,
         StartPose {
             x_m: sx,
@@ -497,6 +512,14 @@ pub fn run_with_progress(
         },
         &scn.physics,
     )?;
+    if let Some(k) = scn
+        .disturbances
+        .vehicle
+        .as_ref()
+        .and_then(|v| v.cornering_stiffness_scale)
+    {
+        plant.scale_cornering_stiffness(k);
+    }
     if !scn.disturbances.friction_zones.is_empty() {
         plant.set_ground_friction(prep.mesh.friction_field(&scn.disturbances.friction_zones)?);
     }

@@ -390,6 +390,14 @@ impl Plant {
         })
     }
 
+    /// Multiply every tyre's cornering stiffness (and so its relaxation length) by `factor`:
+    /// a plant whose tyres differ from the vehicle file's.
+    pub fn scale_cornering_stiffness(&mut self, factor: f64) {
+        for w in &mut self.wheels {
+            w.tyre.scale_cornering_stiffness(factor);
+        }
+    }
+
     /// Per-triangle friction of the ground tiles (see `RoadMesh::friction_field`): friction
     /// zones and μ-split surfaces. A tile or triangle outside it keeps its collider's friction.
     pub fn set_ground_friction(&mut self, per_tile: Vec<Vec<f64>>) {

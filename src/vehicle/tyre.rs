@@ -158,6 +158,12 @@ impl TyreModel {
         })
     }
 
+    /// Scale the cornering stiffness at every load by `factor`.
+    pub fn scale_cornering_stiffness(&mut self, factor: f64) {
+        self.cornering.a *= factor;
+        self.cornering.b *= factor;
+    }
+
     /// Cornering stiffness dF_y/dα at α = 0 of one tyre at load `fz_n` [N/rad].
     pub fn cornering_stiffness_n_per_rad(&self, fz_n: f64) -> f64 {
         self.cornering.at(fz_n)
