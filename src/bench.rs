@@ -138,7 +138,9 @@ fn scenario(
         disturbances: Default::default(),
         tags: vec!["bench".into()],
         seed: 0,
-        base_dir: crate::sim::crate_root(),
+        base_dir: crate::data::root()
+            .map_err(sim::SimError::from)?
+            .to_path_buf(),
     })
 }
 

@@ -2,10 +2,11 @@
 //!
 //! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] (with
 //! [`lut`]) → [`sim`] (the closed loop) → [`metrics`] → [`report`] and [`record`];
-//! [`runner`] runs suites, [`bench`] measures performance.
+//! [`runner`] runs suites, [`bench`] measures performance; [`data`] finds the shipped files.
 
 pub mod bench;
 pub mod control;
+pub mod data;
 pub mod fsutil;
 pub mod lut;
 pub mod metrics;

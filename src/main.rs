@@ -20,6 +20,10 @@ use truckbench::sim::Suite;
     about = "Benchmark harness for autonomous-truck lateral control"
 )]
 struct Cli {
+    /// Directory of the shipped suites, roads, vehicles and published figures; default:
+    /// $TRUCKBENCH_DATA, else beside the executable, else the copy built into the binary.
+    #[arg(long, global = true, value_name = "DIR")]
+    data_dir: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -81,9 +85,10 @@ enum Command {
         /// Print the checks as JSON instead of a table.
         #[arg(long)]
         json: bool,
-        /// Directory holding tractor_4x2.json and tractor_semitrailer.json.
-        #[arg(long, default_value = "vehicles")]
-        vehicles_dir: PathBuf,
+        /// Directory holding tractor_4x2.json and tractor_semitrailer.json (default: the data
+        /// directory's vehicles/).
+        #[arg(long)]
+        vehicles_dir: Option<PathBuf>,
     },
     /// Performance table: closed-loop real-time factors (recording off/on), controller step
     /// p50/p99, `quick` suite wall time, peak memory, each also as a ratio to a reference loop.
@@ -178,7 +183,7 @@ fn refuse_overwriting_road(road: &str, out: &std::path::Path) -> Result<()> {
     let Ok(out_real) = out.canonicalize() else {
         return Ok(()); // does not exist yet: cannot be the input
     };
-    let shipped = truckbench::road::shipped_dir();
+    let shipped = truckbench::road::shipped_dir()?;
     let inputs = [
         PathBuf::from(road),
         shipped.join(format!("{road}.csv")),
@@ -218,6 +223,9 @@ fn finish(outcome: runner::SuiteOutcome) -> ExitCode {
 
 fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
+    if let Some(dir) = cli.data_dir {
+        truckbench::data::set_dir(dir);
+    }
     match cli.command {
         Command::Run {
             road,
@@ -266,6 +274,10 @@ fn main() -> Result<ExitCode> {
             Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
         }
         Command::Validate { json, vehicles_dir } => {
+            let vehicles_dir = match vehicles_dir {
+                Some(dir) => dir,
+                None => truckbench::data::root()?.join("vehicles"),
+            };
             let checks = truckbench::vehicle::validate::run_all(&vehicles_dir)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&checks)?);

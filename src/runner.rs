@@ -195,27 +195,6 @@ pub fn config_hash(s: &Scenario) -> String {
     digest.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Commit of the crate the binary was built from, with `-dirty` when tracked files differ from
-/// it (the numbers then come from code no commit holds).
-fn git_revision() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .ok()
-    };
-    let Some(rev) = git(&["rev-parse", "--short=12", "HEAD"])
-        .filter(|o| o.status.success())
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-    else {
-        return "unknown".into();
-    };
-    // `git diff --quiet` exits 1 when tracked files differ from HEAD.
-    let dirty = git(&["diff", "--quiet", "HEAD"]).is_some_and(|o| o.status.code() == Some(1));
-    format!("{}{}", rev.trim(), if dirty { "-dirty" } else { "" })
-}
-
 pub fn machine() -> String {
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let model = std::fs::read_to_string("/proc/cpuinfo")
@@ -395,7 +374,8 @@ impl<'a> CheckedSuite<'a> {
             suite: suite.name.clone(),
             description: suite.description.clone(),
             truckbench_version: env!("CARGO_PKG_VERSION").into(),
-            git_revision: git_revision(),
+            // Recorded by build.rs: the commit built from, `-dirty` when tracked files differed.
+            git_revision: env!("TRUCKBENCH_GIT_REVISION").into(),
             physics_dt_s,
             shard: self.shard.map(|s| format!("{}/{}", s.index, s.count)),
             report: suite.report.clone(),

@@ -12,9 +12,14 @@ use std::sync::atomic::AtomicBool;
 use serde_json::{Value, json};
 use truckbench::record::RerunMode;
 use truckbench::runner::{CheckedSuite, RunOptions, RunnerError, run_suite};
-use truckbench::sim::{Suite, crate_root};
+use truckbench::sim::Suite;
 
 use suite_common::fresh_dir;
+
+/// The checkout, the data directory of a test build.
+fn crate_root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
 
 /// Short tractor runs (50 m at 40 km/h) on the given roads, one scenario per road.
 fn suite(roads: &[String]) -> Suite {
@@ -38,7 +43,7 @@ fn suite(roads: &[String]) -> Suite {
     Suite::parse(
         &text.to_string(),
         Path::new("memory_flat.json"),
-        &crate_root(),
+        crate_root(),
     )
     .unwrap()
 }

@@ -50,7 +50,8 @@ fn file_rows_are_reproduced_with_exact_heading_and_position_within_the_rounding(
     // Headings pass through every row; positions, integrated from them, stay within the
     // 0.01 m rounding of the rows' x, y; curvature is dψ/ds, the file's exact clothoid κ.
     let text =
-        std::fs::read_to_string(road::shipped_dir().join("i5_shasta_synthetic.csv")).unwrap();
+        std::fs::read_to_string(road::shipped_dir().unwrap().join("i5_shasta_synthetic.csv"))
+            .unwrap();
     let r = road::shipped("i5_shasta_synthetic").unwrap();
     let (mut worst_xy, mut worst_k) = (0.0f64, 0.0f64);
     for line in text.lines().skip(1) {

@@ -18,7 +18,7 @@ fn fresh_dir(test: &str) -> PathBuf {
 }
 
 fn shipped_file(name: &str) -> PathBuf {
-    road::shipped_dir().join(name)
+    road::shipped_dir().unwrap().join(name)
 }
 
 fn load_err(path: &Path) -> String {
@@ -102,7 +102,7 @@ fn max_superelevation_gradient(path: &Path) -> f64 {
 #[test]
 fn every_shipped_csv_road_has_a_superelevation_runoff() {
     let mut checked = 0;
-    for entry in std::fs::read_dir(road::shipped_dir()).unwrap() {
+    for entry in std::fs::read_dir(road::shipped_dir().unwrap()).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().and_then(|e| e.to_str()) != Some("csv") {
             continue;
@@ -118,7 +118,7 @@ fn every_shipped_csv_road_has_a_superelevation_runoff() {
 
 #[test]
 fn every_shipped_road_declares_its_provenance() {
-    for name in road::shipped_names() {
+    for name in road::shipped_names().unwrap() {
         let r = road::shipped(&name).unwrap();
         let record = r
             .provenance
@@ -274,5 +274,10 @@ fn a_sidecar_is_not_a_road() {
         err.contains("metadata") && err.contains("not a road"),
         "{err}"
     );
-    assert!(!road::shipped_names().iter().any(|n| n.ends_with(".meta")));
+    assert!(
+        !road::shipped_names()
+            .unwrap()
+            .iter()
+            .any(|n| n.ends_with(".meta"))
+    );
 }

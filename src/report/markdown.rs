@@ -13,7 +13,7 @@ use super::ReportError;
 use super::figures::{Figure, PLOTS_DIR, SuiteFigures};
 use super::results::{RunResult, Status, SuiteResults};
 
-/// The published figures (benches/published.json).
+/// The published figures (`published.json` in the data directory, [`crate::data`]).
 #[derive(Debug, Clone, Deserialize)]
 pub struct Published {
     pub source: String,
@@ -47,7 +47,7 @@ pub struct PublishedBound {
 
 impl Published {
     pub fn shipped() -> Result<Self, ReportError> {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/published.json");
+        let path = crate::data::root()?.join("published.json");
         let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Io {
             path: path.clone(),
             source: e,

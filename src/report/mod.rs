@@ -43,6 +43,8 @@ pub enum ReportError {
     },
     #[error("cannot serialise results: {0}")]
     Serialize(serde_json::Error),
+    #[error("{0}")]
+    Data(#[from] crate::data::DataError),
     #[error("merge: {0}")]
     Merge(String),
     #[error("report formatting: {0}")]

@@ -73,6 +73,8 @@ pub enum RoadError {
     UnknownRoad { name: String, valid: Vec<String> },
     #[error("{0}")]
     Invalid(String),
+    #[error("{0}")]
+    Data(#[from] crate::data::DataError),
 }
 
 /// A road: centreline plus cross-section and provenance.
@@ -129,7 +131,7 @@ impl Road {
             .unwrap_or_default();
         match ext.as_str() {
             "csv" => {
-                let sidecar = provenance::for_csv(path, text.as_bytes(), &shipped_dir())?;
+                let sidecar = provenance::for_csv(path, text.as_bytes(), &shipped_dir()?)?;
                 let centreline = csv::load(&file, text)?;
                 let (lane_width_m, lane_count) = sidecar.as_ref().map_or(
                     (Self::DEFAULT_LANE_WIDTH_M, Self::DEFAULT_LANE_COUNT),
@@ -203,14 +205,14 @@ impl Road {
     }
 }
 
-/// Directory of the shipped roads (`roads/` in the crate).
-pub fn shipped_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("roads")
+/// Directory of the shipped roads: `roads/` in the data directory ([`crate::data`]).
+pub fn shipped_dir() -> Result<PathBuf, RoadError> {
+    Ok(crate::data::root()?.join("roads"))
 }
 
 /// Names of the shipped roads: the stems of `roads/*.csv` and `roads/*.json`, sorted.
-pub fn shipped_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(shipped_dir())
+pub fn shipped_names() -> Result<Vec<String>, RoadError> {
+    let mut names: Vec<String> = std::fs::read_dir(shipped_dir()?)
         .into_iter()
         .flatten()
         .flatten()
@@ -223,7 +225,7 @@ pub fn shipped_names() -> Vec<String> {
         .collect();
     names.sort();
     names.dedup();
-    names
+    Ok(names)
 }
 
 /// A shipped road by name (`i84_cabbage_hill_wb`, `i5_shasta_lake`, `straight`, ...), from
@@ -235,13 +237,13 @@ pub fn shipped(name: &str) -> Result<Road, RoadError> {
 /// The file of a shipped road: `roads/<name>.csv` or `roads/<name>.json`. An unknown name lists
 /// the valid ones.
 pub fn shipped_path(name: &str) -> Result<PathBuf, RoadError> {
-    let dir = shipped_dir();
+    let dir = shipped_dir()?;
     ["csv", "json"]
         .iter()
         .map(|ext| dir.join(format!("{name}.{ext}")))
         .find(|p| p.is_file())
         .ok_or_else(|| RoadError::UnknownRoad {
             name: name.to_string(),
-            valid: shipped_names(),
+            valid: shipped_names().unwrap_or_default(),
         })
 }

@@ -174,14 +174,9 @@ struct SuiteFile {
     report: ReportSpec,
 }
 
-/// Directory of the shipped suites.
-pub fn suites_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/suites")
-}
-
-/// The crate root: relative paths in the shipped suites resolve against it.
-pub fn crate_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+/// Directory of the shipped suites: `suites/` in the data directory ([`crate::data`]).
+pub fn suites_dir() -> Result<PathBuf, SimError> {
+    Ok(crate::data::root()?.join("suites"))
 }
 
 /// `p` as is when absolute, else joined to `base` (no fallback elsewhere: a typo is an error,
@@ -198,14 +193,15 @@ pub fn resolve_path(base: &Path, p: &str) -> PathBuf {
 impl Suite {
     /// Load a shipped suite by name (`paper`, `controllers`, `quick`) or a suite file by path.
     pub fn load(name_or_path: &str) -> Result<Self, SimError> {
-        let shipped = suites_dir().join(format!("{name_or_path}.json"));
+        let suites = suites_dir()?;
+        let shipped = suites.join(format!("{name_or_path}.json"));
         let path = if shipped.exists() {
             shipped
         } else {
             PathBuf::from(name_or_path)
         };
         if !path.exists() {
-            let mut names: Vec<String> = std::fs::read_dir(suites_dir())
+            let mut names: Vec<String> = std::fs::read_dir(&suites)
                 .map(|d| {
                     d.filter_map(|e| e.ok())
                         .filter_map(|e| {
@@ -218,16 +214,18 @@ impl Suite {
                 .unwrap_or_default();
             names.sort();
             return Err(SimError::Config(format!(
-                "no suite named or at '{name_or_path}'; shipped suites: {}",
-                names.join(", ")
+                "no suite named or at '{name_or_path}'; shipped suites: {} (in {})",
+                names.join(", "),
+                suites.display()
             )));
         }
         let text = std::fs::read_to_string(&path).map_err(|e| SimError::Io {
             path: path.clone(),
             source: e,
         })?;
-        let base = if path.starts_with(suites_dir()) {
-            crate_root()
+        // Shipped suites name `roads/...` and `vehicles/...`: the data directory's.
+        let base = if path.starts_with(&suites) {
+            crate::data::root()?.to_path_buf()
         } else {
             path.parent().map(Path::to_path_buf).unwrap_or_default()
         };
