@@ -223,10 +223,10 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
             .label
             .clone()
             .unwrap_or_else(|| s.controller.kind().to_string()),
-        tracking_point: serde_json::to_value(s.controller.tracking_point()).unwrap_or_default(),
+        tracking_point: s.controller.tracking_point(),
         tags: s.tags.clone(),
         config_hash: config_hash(s),
-        config: serde_json::to_value(s).unwrap_or_default(),
+        config: s.clone(),
         attribution: road.provenance.attribution().map(String::from),
         status: if out.failures.is_empty() {
             Status::Passed
@@ -234,11 +234,8 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
             Status::Failed
         },
         failures: out.failures.clone(),
-        metrics: out
-            .metrics
-            .as_ref()
-            .and_then(|m| serde_json::to_value(m).ok()),
-        events: serde_json::to_value(&out.trace.events).unwrap_or_default(),
+        metrics: out.metrics.clone(),
+        events: out.trace.events.clone(),
     }
 }
 

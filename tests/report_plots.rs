@@ -330,20 +330,42 @@ fn unwritable_paths_give_errors_naming_the_path() {
 mod suite_figures {
     use std::path::Path;
 
-    use serde_json::{Value, json};
+    use truckbench::control::TrackingPoint;
+    use truckbench::metrics::{CteMetrics, Stats};
     use truckbench::report::figures::provenance_footer;
     use truckbench::report::results::{RunResult, SCHEMA_VERSION, Status, SuiteResults};
     use truckbench::sim::ReportSpec;
 
     use super::{Png, assert_plot, out_dir};
 
-    fn cte(rms: f64) -> Value {
-        json!({ "rms": rms, "max_abs": 3.0 * rms, "p95_abs": 2.0 * rms })
+    fn cte(rms: f64) -> Stats {
+        Stats {
+            rms,
+            max_abs: 3.0 * rms,
+            p95_abs: 2.0 * rms,
+        }
+    }
+
+    /// A run of the committed results fixture, to be given the figures' numbers.
+    fn template() -> RunResult {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/results_schema2/results.json");
+        let runs = SuiteResults::read(&path).unwrap().runs;
+        runs.into_iter().find(|r| r.metrics.is_some()).unwrap()
     }
 
     fn run(name: &str, road: &str, veh: &str, tags: &[&str], tp_m: f64, rms: f64) -> RunResult {
         let provenance = truckbench::road::shipped(road).unwrap().provenance;
         let attribution = provenance.attribution();
+        let mut r = template();
+        let mut metrics = r.metrics.take().unwrap();
+        metrics.cte_m = CteMetrics {
+            steer_axle: cte(rms),
+            drive_axle: cte(1.4 * rms),
+            hitch: None,
+            trailer_axle: Some(cte(5.0 * rms)),
+            tracking_point: cte(rms * (1.0 + tp_m)),
+        };
         RunResult {
             name: name.into(),
             road: road.into(),
@@ -352,20 +374,17 @@ mod suite_figures {
             vehicle: format!("vehicles/{veh}.json"),
             vehicle_code: veh.into(),
             controller: "clothoid".into(),
-            tracking_point: json!({ "type": "centreline", "behind_steer_axle_m": tp_m }),
+            tracking_point: TrackingPoint::Centreline {
+                behind_steer_axle_m: tp_m,
+            },
             tags: tags.iter().map(|t| t.to_string()).collect(),
             config_hash: "000000000000".into(),
-            config: Value::Null,
             attribution: attribution.map(String::from),
             status: Status::Passed,
             failures: Vec::new(),
-            metrics: Some(json!({ "cte_m": {
-                "steer_axle": cte(rms),
-                "drive_axle": cte(1.4 * rms),
-                "trailer_axle": cte(5.0 * rms),
-                "tracking_point": cte(rms * (1.0 + tp_m)),
-            }})),
-            events: json!([]),
+            metrics: Some(metrics),
+            events: Vec::new(),
+            ..r
         }
     }
 

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::road::Road;
 use crate::road::corridor::{LaneBand, LaneCorridor};
@@ -49,7 +49,7 @@ impl<'a> LaneLines<'a> {
 }
 
 /// One corner crossing the lane edge (inside → outside, or outside at the first sample).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Departure {
     /// `unit.corner`, e.g. `trailer.rear_left`.
     pub point: String,
@@ -63,7 +63,7 @@ pub struct Departure {
 }
 
 /// Lane-edge figures of one unit over the whole run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct UnitLane {
     /// Time with any corner of the unit beyond the edge, s.
     pub time_outside_s: f64,
@@ -74,7 +74,7 @@ pub struct UnitLane {
 }
 
 /// Lane-edge figures of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LaneMetrics {
     /// What the lines were (see [`LaneLines::describe`]).
     pub lane_lines: String,

@@ -56,7 +56,7 @@ impl MetricsConfig {
 }
 
 /// RMS, largest magnitude and 95th percentile of magnitude of a series.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     pub rms: f64,
     pub max_abs: f64,
@@ -92,7 +92,7 @@ pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
 
 /// Cross-track error statistics per reporting point (docs/design/published-results.md codes in
 /// brackets).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CteMetrics {
     pub tracking_point: Stats,
     /// SA: steer-axle centre.
@@ -105,7 +105,7 @@ pub struct CteMetrics {
 }
 
 /// Every deterministic metric of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScenarioMetrics {
     /// Window the statistics cover, s.
     pub window_s: [f64; 2],
@@ -135,7 +135,7 @@ pub struct ScenarioMetrics {
     pub lane: LaneMetrics,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SpeedStats {
     pub mean: f64,
     pub max: f64,
@@ -145,7 +145,7 @@ pub struct SpeedStats {
     pub max_above_target: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LookaheadStats {
     pub mean: f64,
     pub min: f64,

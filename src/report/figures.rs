@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::ReportError;
-use super::markdown::{Published, comparisons, metric, tracking_point_distance_m};
+use super::markdown::{Published, PublishedPoint, comparisons, metric, tracking_point_distance_m};
 use super::plots::{BarGroup, StudyPoint, StudySeries};
 use super::results::{RunResult, Status, SuiteResults};
 
@@ -172,7 +172,7 @@ fn published_figure(
                     c.row.id,
                     c.run.map_or(c.row.road.as_str(), |r| r.road_label.as_str()),
                     c.row.vehicle,
-                    c.row.point
+                    c.row.point.code()
                 ),
                 c.row.rms_cte_m,
                 ours,
@@ -205,8 +205,8 @@ fn study_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportError> {
                 .filter_map(|r| {
                     Some(StudyPoint {
                         behind_steer_axle_m: tracking_point_distance_m(r)?,
-                        rms_cte_m: metric(r, "/cte_m/tracking_point/rms")?,
-                        max_cte_m: metric(r, "/cte_m/tracking_point/max_abs")?,
+                        rms_cte_m: metric(r, |m| Some(m.cte_m.tracking_point.rms))?,
+                        max_cte_m: metric(r, |m| Some(m.cte_m.tracking_point.max_abs))?,
                     })
                 })
                 .collect(),
@@ -232,11 +232,9 @@ fn controllers_figure(res: &SuiteResults, plots: &Path) -> Result<(), ReportErro
     // One group per (road, vehicle, axle): the steer axle, and the trailer axle when there is one.
     let mut groups: BTreeMap<GroupKey, Vec<(String, f64)>> = BTreeMap::new();
     for r in &runs {
-        for (axle, pointer) in [
-            ("SA", "/cte_m/steer_axle/rms"),
-            ("TT", "/cte_m/trailer_axle/rms"),
-        ] {
-            let Some(v) = metric(r, pointer) else {
+        for point in [PublishedPoint::SA, PublishedPoint::TT] {
+            let axle = point.code();
+            let Some(v) = point.rms_m(r) else {
                 continue;
             };
             let v = if passed(r) { v } else { f64::NAN };

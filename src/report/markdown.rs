@@ -7,42 +7,176 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use serde::Deserialize;
-use serde_json::Value;
 
 use super::ReportError;
 use super::figures::{Figure, PLOTS_DIR, SuiteFigures};
 use super::results::{RunResult, Status, SuiteResults};
+use crate::control::TrackingPoint;
+use crate::metrics::{CteMetrics, ScenarioMetrics, Stats};
 
-/// The published figures (`published.json` in the data directory, [`crate::data`]).
+/// The published figures (`published.json` in the data directory, [`crate::data`]): rows,
+/// bounds and ratios, each keyed by an ID of docs/design/published-results.md.
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Published {
     pub source: String,
     pub metric: String,
     pub rows: Vec<PublishedRow>,
     pub bounds: Vec<PublishedBound>,
+    /// The roads of the ratio table's columns, in order.
+    pub ratio_roads: Vec<RatioRoad>,
+    pub ratios: Vec<PublishedRatio>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PublishedRow {
     pub id: String,
     pub road: String,
     pub vehicle: String,
-    /// SA steer axle, TR tractor drive axle, TT trailer axle.
-    pub point: String,
+    pub point: PublishedPoint,
     pub rms_cte_m: f64,
 }
 
+/// A CTE reporting point of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub enum PublishedPoint {
+    /// Steer-axle centre.
+    SA,
+    /// Tractor drive-axle centre.
+    TR,
+    /// Trailer-axle centre.
+    TT,
+}
+
+impl PublishedPoint {
+    pub fn code(self) -> &'static str {
+        match self {
+            Self::SA => "SA",
+            Self::TR => "TR",
+            Self::TT => "TT",
+        }
+    }
+
+    /// This point's CTE statistics; `None` for the trailer axle of a tractor alone.
+    pub fn stats(self, cte: &CteMetrics) -> Option<Stats> {
+        match self {
+            Self::SA => Some(cte.steer_axle),
+            Self::TR => Some(cte.drive_axle),
+            Self::TT => cte.trailer_axle,
+        }
+    }
+
+    /// RMS CTE of this point in a run.
+    pub fn rms_m(self, run: &RunResult) -> Option<f64> {
+        metric(run, |m| Some(self.stats(&m.cte_m)?.rms))
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PublishedBound {
     pub id: String,
     pub road: String,
     pub vehicle: String,
-    pub quantity: String,
+    pub quantity: BoundQuantity,
     pub paper: String,
     #[serde(default)]
     pub limit: Option<f64>,
     #[serde(default)]
     pub target: Option<f64>,
+}
+
+/// What a published bound limits.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundQuantity {
+    TrailerAxleCteMaxAbsM,
+    /// The larger of the tractor's and the trailer's peak lateral acceleration.
+    LatAccelMaxAbsG,
+    MeanSpeedKmh,
+    MaxSpeedKmh,
+}
+
+impl BoundQuantity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TrailerAxleCteMaxAbsM => "trailer_axle_cte_max_abs_m",
+            Self::LatAccelMaxAbsG => "lat_accel_max_abs_g",
+            Self::MeanSpeedKmh => "mean_speed_kmh",
+            Self::MaxSpeedKmh => "max_speed_kmh",
+        }
+    }
+
+    /// The simulated value of this quantity in a run.
+    pub fn of(self, run: &RunResult) -> Option<f64> {
+        metric(run, |m| match self {
+            Self::TrailerAxleCteMaxAbsM => Some(m.cte_m.trailer_axle?.max_abs),
+            Self::LatAccelMaxAbsG => {
+                let t = m.lat_accel_tractor_g.max_abs;
+                Some(m.lat_accel_trailer_g.map_or(t, |tr| t.max(tr.max_abs)))
+            }
+            Self::MeanSpeedKmh => Some(m.speed_mps.mean * 3.6),
+            Self::MaxSpeedKmh => Some(m.speed_mps.max * 3.6),
+        })
+    }
+}
+
+/// A column of the ratio table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RatioRoad {
+    pub road: String,
+    /// Column heading, e.g. `I-5`.
+    pub label: String,
+}
+
+/// A ratio of two RMS CTEs derived from the paper's rows.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PublishedRatio {
+    pub id: String,
+    pub label: String,
+    pub numerator: RatioTerm,
+    pub denominator: RatioTerm,
+    /// The paper's ratio per road of [`Published::ratio_roads`].
+    pub paper: BTreeMap<String, f64>,
+    /// Decimals printed.
+    pub digits: usize,
+}
+
+/// One side of a ratio: the RMS CTE of a point of the paper run of a vehicle.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RatioTerm {
+    pub vehicle: VehicleCode,
+    pub point: PublishedPoint,
+}
+
+/// Paper vehicle code.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub enum VehicleCode {
+    /// Tractor alone.
+    A,
+    /// Tractor-semitrailer.
+    B,
+}
+
+impl VehicleCode {
+    fn code(self) -> &'static str {
+        match self {
+            Self::A => "A",
+            Self::B => "B",
+        }
+    }
+}
+
+impl PublishedRatio {
+    /// The simulated ratio on `road`: `None` when either paper run is missing.
+    pub fn simulated(&self, runs: &[RunResult], road: &str) -> Option<f64> {
+        let term = |t: RatioTerm| t.point.rms_m(paper_run(runs, road, t.vehicle.code())?);
+        Some(term(self.numerator)? / term(self.denominator)?)
+    }
 }
 
 impl Published {
@@ -56,18 +190,13 @@ impl Published {
     }
 }
 
-/// Metric pointer for a published CTE point code.
-fn point_pointer(code: &str) -> &'static str {
-    match code {
-        "SA" => "/cte_m/steer_axle/rms",
-        "TR" => "/cte_m/drive_axle/rms",
-        _ => "/cte_m/trailer_axle/rms",
-    }
-}
-
-/// A metric of a run by JSON pointer into its `metrics`, e.g. `/cte_m/steer_axle/rms`.
-pub(crate) fn metric(run: &RunResult, pointer: &str) -> Option<f64> {
-    run.metrics.as_ref()?.pointer(pointer)?.as_f64()
+/// A metric of a run read by `f`; `None` when the run has no metrics or `f` finds none (a
+/// trailer figure of a tractor alone).
+pub(crate) fn metric(
+    run: &RunResult,
+    f: impl FnOnce(&ScenarioMetrics) -> Option<f64>,
+) -> Option<f64> {
+    run.metrics.as_ref().and_then(f)
 }
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
@@ -96,7 +225,7 @@ pub fn comparisons<'a>(res: &'a SuiteResults, published: &'a Published) -> Vec<C
         .iter()
         .map(|row| {
             let run = paper_run(&res.runs, &row.road, &row.vehicle);
-            let simulated = run.and_then(|r| metric(r, point_pointer(&row.point)));
+            let simulated = run.and_then(|r| row.point.rms_m(r));
             Comparison {
                 row,
                 run,
@@ -231,7 +360,7 @@ fn published_section(
             c.row.id,
             label,
             c.row.vehicle,
-            c.row.point,
+            c.row.point.code(),
             c.row.rms_cte_m,
             fmt_opt(c.simulated, 4),
             status,
@@ -248,17 +377,7 @@ fn published_section(
                 && r.road == b.road
                 && (b.vehicle == "*" || r.vehicle_code == b.vehicle)
         }) {
-            let value = match b.quantity.as_str() {
-                "trailer_axle_cte_max_abs_m" => metric(run, "/cte_m/trailer_axle/max_abs"),
-                "lat_accel_max_abs_g" => {
-                    let t = metric(run, "/lat_accel_tractor_g/max_abs");
-                    let tr = metric(run, "/lat_accel_trailer_g/max_abs");
-                    t.map(|t| tr.map_or(t, |tr| t.max(tr)))
-                }
-                "mean_speed_kmh" => metric(run, "/speed_mps/mean").map(|v| v * 3.6),
-                "max_speed_kmh" => metric(run, "/speed_mps/max").map(|v| v * 3.6),
-                _ => None,
-            };
+            let value = b.quantity.of(run);
             let verdict = match (value, b.limit) {
                 (Some(v), Some(l)) if v <= l => " ✓",
                 (Some(_), Some(_)) => " ✗",
@@ -270,7 +389,7 @@ fn published_section(
                 b.id,
                 run.road_label,
                 run.vehicle_code,
-                b.quantity,
+                b.quantity.name(),
                 b.paper,
                 fmt_opt(value, 3),
                 verdict
@@ -278,41 +397,29 @@ fn published_section(
         }
     }
     writeln!(md)?;
-    let ratio = |road: &str, veh: &str, num: &str, den: &str| {
-        let run = paper_run(&res.runs, road, veh)?;
-        Some(metric(run, point_pointer(num))? / metric(run, point_pointer(den))?)
-    };
-    writeln!(
-        md,
-        "| ratio | I-5 paper | I-5 ours | I-84 paper | I-84 ours |"
-    )?;
-    writeln!(md, "|---|---|---|---|---|")?;
-    let (i5, i84) = ("i5_shasta_lake", "i84_cabbage_hill_wb");
-    for (id, label, paper, veh, num, den) in [
-        ("D-01", "B: TT / SA", [4.79, 6.68], "B", "TT", "SA"),
-        ("D-02", "B: TR / SA", [1.34, 1.50], "B", "TR", "SA"),
-        ("D-03", "A: TR / SA", [1.27, 1.20], "A", "TR", "SA"),
-    ] {
-        writeln!(
-            md,
-            "| {id} {label} | {:.2} | {} | {:.2} | {} |",
-            paper[0],
-            fmt_opt(ratio(i5, veh, num, den), 2),
-            paper[1],
-            fmt_opt(ratio(i84, veh, num, den), 2)
-        )?;
+    write!(md, "| ratio |")?;
+    for c in &published.ratio_roads {
+        write!(md, " {0} paper | {0} ours |", c.label)?;
     }
-    let d04 = |road: &str| {
-        let a = metric(paper_run(&res.runs, road, "A")?, "/cte_m/steer_axle/rms")?;
-        let b = metric(paper_run(&res.runs, road, "B")?, "/cte_m/steer_axle/rms")?;
-        Some(a / b)
-    };
     writeln!(
         md,
-        "| D-04 SA: A / B | 1.018 | {} | 1.266 | {} |\n",
-        fmt_opt(d04(i5), 3),
-        fmt_opt(d04(i84), 3)
+        "\n|---|{}",
+        "---|---|".repeat(published.ratio_roads.len())
     )?;
+    for ratio in &published.ratios {
+        let digits = ratio.digits;
+        write!(md, "| {} {} |", ratio.id, ratio.label)?;
+        for c in &published.ratio_roads {
+            write!(
+                md,
+                " {} | {} |",
+                fmt_opt(ratio.paper.get(&c.road).copied(), digits),
+                fmt_opt(ratio.simulated(&res.runs, &c.road), digits)
+            )?;
+        }
+        writeln!(md)?;
+    }
+    writeln!(md)?;
     writeln!(md, "{CAVEATS}\n")?;
     Ok(())
 }
@@ -348,11 +455,11 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
                 md,
                 "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {:?} |",
                 r.controller,
-                fmt_opt(metric(r, "/cte_m/steer_axle/rms"), 4),
-                fmt_opt(metric(r, "/cte_m/drive_axle/rms"), 4),
-                fmt_opt(metric(r, "/cte_m/trailer_axle/rms"), 4),
-                fmt_opt(metric(r, "/cte_m/steer_axle/max_abs"), 3),
-                fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
+                fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.rms)), 4),
+                fmt_opt(metric(r, |m| Some(m.cte_m.drive_axle.rms)), 4),
+                fmt_opt(metric(r, |m| Some(m.cte_m.trailer_axle?.rms)), 4),
+                fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.max_abs)), 3),
+                fmt_opt(metric(r, |m| Some(m.lat_accel_tractor_g.max_abs)), 3),
                 r.status
             )?;
         }
@@ -362,9 +469,11 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
 
 /// Tracking-point distance behind the steer axle of a run, if it tracks a tractor-centreline point.
 pub fn tracking_point_distance_m(r: &RunResult) -> Option<f64> {
-    match r.tracking_point.get("type").and_then(Value::as_str) {
-        Some("steer_axle") => Some(0.0),
-        Some("centreline") => r.tracking_point.get("behind_steer_axle_m")?.as_f64(),
+    match r.tracking_point {
+        TrackingPoint::SteerAxle => Some(0.0),
+        TrackingPoint::Centreline {
+            behind_steer_axle_m,
+        } => Some(behind_steer_axle_m),
         _ => None,
     }
 }
@@ -404,12 +513,12 @@ fn study_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             r.road_label,
             r.vehicle_code,
             fmt_opt(tracking_point_distance_m(r), 1),
-            fmt_opt(metric(r, "/cte_m/tracking_point/rms"), 4),
-            fmt_opt(metric(r, "/cte_m/tracking_point/max_abs"), 3),
-            fmt_opt(metric(r, "/cte_m/steer_axle/rms"), 4),
-            fmt_opt(metric(r, "/cte_m/drive_axle/rms"), 4),
-            fmt_opt(metric(r, "/cte_m/trailer_axle/rms"), 4),
-            fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
+            fmt_opt(metric(r, |m| Some(m.cte_m.tracking_point.rms)), 4),
+            fmt_opt(metric(r, |m| Some(m.cte_m.tracking_point.max_abs)), 3),
+            fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.rms)), 4),
+            fmt_opt(metric(r, |m| Some(m.cte_m.drive_axle.rms)), 4),
+            fmt_opt(metric(r, |m| Some(m.cte_m.trailer_axle?.rms)), 4),
+            fmt_opt(metric(r, |m| Some(m.lat_accel_tractor_g.max_abs)), 3),
             r.status
         )?;
     }
@@ -430,12 +539,13 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
         md,
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
-    let triple = |r: &RunResult, p: &str| {
-        let g = |f: &str| metric(r, &format!("/cte_m/{p}/{f}"));
-        match (g("rms"), g("max_abs"), g("p95_abs")) {
-            (Some(a), Some(b), Some(c)) => format!("{a:.4} / {b:.3} / {c:.3}"),
-            _ => "—".into(),
-        }
+    let triple = |r: &RunResult, point: PublishedPoint| match r
+        .metrics
+        .as_ref()
+        .and_then(|m| point.stats(&m.cte_m))
+    {
+        Some(s) => format!("{:.4} / {:.3} / {:.3}", s.rms, s.max_abs, s.p95_abs),
+        None => "—".into(),
     };
     let milli = |v: Option<f64>| fmt_opt(v.map(|x| x * 1e3), 1);
     for r in &res.runs {
@@ -446,22 +556,25 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             r.road_label,
             r.vehicle_code,
             r.controller,
-            triple(r, "steer_axle"),
-            triple(r, "drive_axle"),
-            triple(r, "trailer_axle"),
-            milli(metric(r, "/heading_error_rad/rms")),
-            milli(metric(r, "/steer_rad/rms")),
-            milli(metric(r, "/steer_rad/max_abs")),
-            milli(metric(r, "/steer_rate_radps/max_abs")),
-            fmt_opt(metric(r, "/steer_saturated_s"), 2),
-            fmt_opt(metric(r, "/lat_accel_tractor_g/max_abs"), 3),
-            fmt_opt(metric(r, "/lat_accel_trailer_g/max_abs"), 3),
-            fmt_opt(metric(r, "/lat_jerk_tractor_mps3/rms"), 2),
-            fmt_opt(metric(r, "/rearward_amplification"), 2),
-            fmt_opt(metric(r, "/trailer_offtracking_m/max_abs"), 3),
-            fmt_opt(metric(r, "/lookahead_m/mean"), 2),
-            fmt_opt(metric(r, "/speed_mps/mean").map(|v| v * 3.6), 1),
-            fmt_opt(metric(r, "/speed_mps/max_above_target").map(|v| v * 3.6), 2),
+            triple(r, PublishedPoint::SA),
+            triple(r, PublishedPoint::TR),
+            triple(r, PublishedPoint::TT),
+            milli(metric(r, |m| Some(m.heading_error_rad.rms))),
+            milli(metric(r, |m| Some(m.steer_rad.rms))),
+            milli(metric(r, |m| Some(m.steer_rad.max_abs))),
+            milli(metric(r, |m| Some(m.steer_rate_radps.max_abs))),
+            fmt_opt(metric(r, |m| Some(m.steer_saturated_s)), 2),
+            fmt_opt(metric(r, |m| Some(m.lat_accel_tractor_g.max_abs)), 3),
+            fmt_opt(metric(r, |m| Some(m.lat_accel_trailer_g?.max_abs)), 3),
+            fmt_opt(metric(r, |m| Some(m.lat_jerk_tractor_mps3.rms)), 2),
+            fmt_opt(metric(r, |m| m.rearward_amplification), 2),
+            fmt_opt(metric(r, |m| Some(m.trailer_offtracking_m?.max_abs)), 3),
+            fmt_opt(metric(r, |m| Some(m.lookahead_m?.mean)), 2),
+            fmt_opt(metric(r, |m| Some(m.speed_mps.mean)).map(|v| v * 3.6), 1),
+            fmt_opt(
+                metric(r, |m| Some(m.speed_mps.max_above_target)).map(|v| v * 3.6),
+                2
+            ),
             r.config_hash
         )?;
     }

@@ -35,11 +35,11 @@ pub enum ReportError {
         path: PathBuf,
         source: serde_json::Error,
     },
-    #[error("{path}: results schema version {found}, this build reads {expected}")]
+    #[error("{path}: results schema version {found}, this build reads {readable:?}")]
     Schema {
         path: PathBuf,
         found: u32,
-        expected: u32,
+        readable: Vec<u32>,
     },
     #[error("cannot serialise results: {0}")]
     Serialize(serde_json::Error),

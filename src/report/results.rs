@@ -10,9 +10,17 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::ReportError;
+use crate::control::TrackingPoint;
+use crate::metrics::ScenarioMetrics;
+use crate::sim::{Event, Scenario};
 
 /// Bump when a field changes meaning or is removed.
-pub const SCHEMA_VERSION: u32 = 2;
+/// 3: every run field typed (a field that cannot be written is an error, never `null`).
+pub const SCHEMA_VERSION: u32 = 3;
+
+/// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
+/// untyped JSON, so shards of an older build still merge.
+pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [2, SCHEMA_VERSION];
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -21,8 +29,7 @@ pub enum Status {
     Failed,
 }
 
-/// One scenario's outcome. `metrics` is kept as JSON so results files from older builds and
-/// shards merge without re-running anything.
+/// One scenario's outcome, written and read by serde.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
     pub name: String,
@@ -37,17 +44,19 @@ pub struct RunResult {
     /// Paper vehicle code: A = tractor, B = tractor-semitrailer.
     pub vehicle_code: String,
     pub controller: String,
-    pub tracking_point: Value,
+    pub tracking_point: TrackingPoint,
     pub tags: Vec<String>,
     /// SHA-256 (first 12 hex digits) of the scenario configuration as run.
     pub config_hash: String,
-    pub config: Value,
+    /// The scenario as run.
+    pub config: Scenario,
     /// The attribution line of the road data, when its licence asks for one.
     pub attribution: Option<String>,
     pub status: Status,
     pub failures: Vec<String>,
-    pub metrics: Option<Value>,
-    pub events: Value,
+    /// `None` when the run ended before its settling window did.
+    pub metrics: Option<ScenarioMetrics>,
+    pub events: Vec<Event>,
 }
 
 /// Wall-clock data: varies run to run, so it is kept apart.
@@ -91,23 +100,32 @@ impl SuiteResults {
         write_atomic(&dir.join("results.json"), text.as_bytes())
     }
 
+    /// Read a results file of this or an older readable schema
+    /// ([`READABLE_SCHEMA_VERSIONS`]); the version is checked before the layout.
     pub fn read(path: &Path) -> Result<Self, ReportError> {
+        #[derive(Deserialize)]
+        struct Version {
+            schema_version: u32,
+        }
         let text = std::fs::read_to_string(path).map_err(|e| ReportError::Io {
             path: path.to_path_buf(),
             source: e,
         })?;
-        let v: Self = serde_json::from_str(&text).map_err(|e| ReportError::Parse {
+        let parse_err = |e| ReportError::Parse {
             path: path.to_path_buf(),
             source: e,
-        })?;
-        if v.schema_version != SCHEMA_VERSION {
+        };
+        let found = serde_json::from_str::<Version>(&text)
+            .map_err(parse_err)?
+            .schema_version;
+        if !READABLE_SCHEMA_VERSIONS.contains(&found) {
             return Err(ReportError::Schema {
                 path: path.to_path_buf(),
-                found: v.schema_version,
-                expected: SCHEMA_VERSION,
+                found,
+                readable: READABLE_SCHEMA_VERSIONS.to_vec(),
             });
         }
-        Ok(v)
+        serde_json::from_str(&text).map_err(parse_err)
     }
 
     /// Combine shards of one suite; a scenario present twice is an error (overlapping shards).
@@ -177,6 +195,8 @@ impl SuiteResults {
         not_finished.dedup();
         out.not_finished = not_finished;
         out.shard = None;
+        // Written by this build, in this build's layout, whatever the shards' versions.
+        out.schema_version = SCHEMA_VERSION;
         Ok((out, gaps))
     }
 }

@@ -14,18 +14,14 @@ fn kind(r: &RunResult) -> Option<&str> {
 
 /// Largest excursion of any unit's corner beyond the lane edge, m.
 fn beyond_edge_m(r: &RunResult) -> Option<f64> {
-    ["tractor", "trailer"]
-        .iter()
-        .filter_map(|u| metric(r, &format!("/lane/units/{u}/max_beyond_edge_m")))
-        .reduce(f64::max)
+    let units = &r.metrics.as_ref()?.lane.units;
+    units.values().map(|u| u.max_beyond_edge_m).reduce(f64::max)
 }
 
 /// Smallest margin of any unit's corner inside the lane edge, m.
 fn min_margin_m(r: &RunResult) -> Option<f64> {
-    ["tractor", "trailer"]
-        .iter()
-        .filter_map(|u| metric(r, &format!("/lane/units/{u}/min_margin_m")))
-        .reduce(f64::min)
+    let units = &r.metrics.as_ref()?.lane.units;
+    units.values().map(|u| u.min_margin_m).reduce(f64::min)
 }
 
 pub(crate) fn section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
@@ -77,7 +73,7 @@ pub(crate) fn section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             r.name,
             f(beyond_edge_m(r)),
             f(min_margin_m(r)),
-            f(metric(r, "/lane/time_outside_s")),
+            f(metric(r, |m| Some(m.lane.time_outside_s))),
             r.failures.first().map_or("—", String::as_str)
         )?;
     }

@@ -92,7 +92,7 @@ pub struct Scenario {
     #[serde(default)]
     pub seed: u64,
     /// Directory that relative paths in this scenario (road, vehicle, lut, speed CSV) resolve
-    /// against: the suite file's directory (the crate root for the shipped suites, whose
+    /// against: the suite file's directory (the data directory for the shipped suites, whose
     /// `vehicles/` live there); empty = the working directory (`truckbench run`). Not part of
     /// the configuration as run, so results do not depend on where the files sit.
     #[serde(skip)]

@@ -1,6 +1,6 @@
 //! The per-step trace of one scenario run, sampled at the controller rate.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::control::ControllerInternals;
 
@@ -67,7 +67,7 @@ pub struct TraceSample {
     pub controller_compute_s: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventKind {
     /// A named point (a body corner, `trailer.rear_left`) left its lane.
@@ -82,7 +82,7 @@ pub enum EventKind {
     NoProgress { reason: String },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
     pub time_s: f64,
     pub station_m: f64,

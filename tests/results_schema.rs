@@ -1,0 +1,79 @@
+//! Typed results: a schema-2 results file (written by the build before results were typed, the
+//! `quick` suite) still reads and merges, its numbers land in the typed fields unchanged, and
+//! the report rendered from it is the one that build rendered.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use truckbench::report::results::{SCHEMA_VERSION, SuiteResults};
+use truckbench::runner::merge_dirs;
+
+fn fixture_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/results_schema2")
+}
+
+fn fresh_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("truckbench_results_schema_{test}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn raw_fixture() -> Value {
+    let text = std::fs::read_to_string(fixture_dir().join("results.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
+    let raw = raw_fixture();
+    assert_eq!(raw["schema_version"], 2);
+    let typed = SuiteResults::read(&fixture_dir().join("results.json")).unwrap();
+    assert_eq!(typed.runs.len(), 3);
+    for (run, raw_run) in typed.runs.iter().zip(raw["runs"].as_array().unwrap()) {
+        let m = run.metrics.as_ref().unwrap();
+        assert_eq!(
+            Some(m.cte_m.steer_axle.rms),
+            raw_run["metrics"]["cte_m"]["steer_axle"]["rms"].as_f64(),
+            "{}",
+            run.name
+        );
+    }
+    // Written back, the typed results are the schema-2 file but for the version.
+    let mut written = serde_json::to_value(&typed).unwrap();
+    let mut expected = raw;
+    for v in [&mut written, &mut expected] {
+        v.as_object_mut().unwrap().remove("schema_version");
+    }
+    assert_eq!(written, expected);
+}
+
+#[test]
+fn merging_a_schema_2_shard_writes_schema_3_and_the_same_report() {
+    let out = fresh_dir("merge");
+    let (merged, gaps) = merge_dirs(&[fixture_dir()], &out).unwrap();
+    assert!(gaps.is_empty());
+    assert_eq!(merged.schema_version, SCHEMA_VERSION);
+    let written = SuiteResults::read(&out.join("results.json")).unwrap();
+    assert_eq!(written.schema_version, SCHEMA_VERSION);
+    assert_eq!(written.runs, merged.runs);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let expected = std::fs::read_to_string(fixture_dir().join("report.md")).unwrap();
+    assert_eq!(report, expected);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn unreadable_schema_version_is_refused_naming_the_versions_read() {
+    let dir = fresh_dir("version");
+    let mut raw = raw_fixture();
+    raw["schema_version"] = 1.into();
+    let path = dir.join("results.json");
+    std::fs::write(&path, raw.to_string()).unwrap();
+    let err = SuiteResults::read(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("schema version 1") && err.contains("[2, 3]"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
