@@ -15,4 +15,5 @@ pub mod report;
 pub mod road;
 pub mod runner;
 pub mod sim;
+pub mod units;
 pub mod vehicle;

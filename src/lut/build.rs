@@ -354,7 +354,7 @@ fn fit_point(log: &PointLog, measured: &Measured, p: &Procedure) -> PointResult 
 /// Bisections between the last cell inside the envelope and the first beyond it, at most.
 const ENVELOPE_BISECTIONS: usize = 3;
 /// Stop bisecting once the last cell inside is this close to the envelope, m/s² (0.05 g).
-const ENVELOPE_TOLERANCE_MPS2: f64 = 0.05 * super::G_MPS2;
+const ENVELOPE_TOLERANCE_MPS2: f64 = 0.05 * crate::units::G_MPS2;
 
 /// One speed row: steers ascending, stopping after the first cell measured beyond the friction
 /// envelope or diverged (run and kept, flagged, so the table brackets the limit); then the steer

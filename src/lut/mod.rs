@@ -28,7 +28,7 @@ mod table;
 pub use build::{BuildOptions, build_cell, build_table, default_output_path, tracking_points};
 pub use inverse::LutMap;
 pub use plot::plot_table;
-pub use procedure::{DEFAULT_SPEEDS_KMH, DEFAULT_STEER_DEG, G_MPS2, Grid, Procedure};
+pub use procedure::{DEFAULT_SPEEDS_KMH, DEFAULT_STEER_DEG, Grid, Procedure};
 pub use table::{
     Cell, CellFlag, FORMAT, LutTable, Measured, PointFlag, PointResult, PointSpec, SpeedRow,
     SymmetryCheck, sha256_file, write_atomically,

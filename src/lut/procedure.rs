@@ -5,8 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::LutError;
 
-/// Standard gravity, for the 0.5 g friction envelope.
-pub const G_MPS2: f64 = 9.80665;
+use crate::units::G_MPS2;
 
 /// How each constant-speed, constant-steer cell is run and judged. Stored in the table so a cell
 /// can be rebuilt exactly; every default is from docs/design/controller.md §7.3 unless said

@@ -18,7 +18,7 @@ use crate::sim::{EventKind, Trace, TraceSample};
 
 pub use lane::{Departure, LaneLines, LaneMetrics, UnitLane, lane_departures, lane_metrics};
 
-const G_MPS2: f64 = 9.81;
+use crate::units::G_MPS2;
 
 /// How metrics are windowed and what counts as leaving the lane.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -13,6 +13,7 @@ use super::figures::{Figure, PLOTS_DIR, SuiteFigures};
 use super::results::{RunResult, Status, SuiteResults};
 use crate::control::TrackingPoint;
 use crate::metrics::{CteMetrics, ScenarioMetrics, Stats};
+use crate::units::KMH_PER_MPS;
 
 /// The published figures (`published.json` in the data directory, [`crate::data`]): rows,
 /// bounds and ratios, each keyed by an ID of docs/design/published-results.md.
@@ -116,8 +117,8 @@ impl BoundQuantity {
                 let t = m.lat_accel_tractor_g.max_abs;
                 Some(m.lat_accel_trailer_g.map_or(t, |tr| t.max(tr.max_abs)))
             }
-            Self::MeanSpeedKmh => Some(m.speed_mps.mean * 3.6),
-            Self::MaxSpeedKmh => Some(m.speed_mps.max * 3.6),
+            Self::MeanSpeedKmh => Some(m.speed_mps.mean * KMH_PER_MPS),
+            Self::MaxSpeedKmh => Some(m.speed_mps.max * KMH_PER_MPS),
         })
     }
 }
@@ -570,9 +571,12 @@ fn metrics_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
             fmt_opt(metric(r, |m| m.rearward_amplification), 2),
             fmt_opt(metric(r, |m| Some(m.trailer_offtracking_m?.max_abs)), 3),
             fmt_opt(metric(r, |m| Some(m.lookahead_m?.mean)), 2),
-            fmt_opt(metric(r, |m| Some(m.speed_mps.mean)).map(|v| v * 3.6), 1),
             fmt_opt(
-                metric(r, |m| Some(m.speed_mps.max_above_target)).map(|v| v * 3.6),
+                metric(r, |m| Some(m.speed_mps.mean)).map(|v| v * KMH_PER_MPS),
+                1
+            ),
+            fmt_opt(
+                metric(r, |m| Some(m.speed_mps.max_above_target)).map(|v| v * KMH_PER_MPS),
                 2
             ),
             r.config_hash

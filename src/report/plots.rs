@@ -19,6 +19,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::ReportError;
 use crate::road::Road;
 use crate::sim::{Trace, TraceSample};
+use crate::units::{G_MPS2, KMH_PER_MPS};
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type DrawResult = Result<(), Box<dyn Error>>;
@@ -54,8 +55,6 @@ const MAX_MARK_LABELS: usize = 25;
 const MAX_PATH_POINTS: usize = 4000;
 /// Reference lines of the lateral-acceleration panel (paper P-03, P-09).
 const LAT_ACCEL_LIMIT_G: f64 = 0.5;
-const STANDARD_GRAVITY_MPS2: f64 = 9.80665;
-const MPS_TO_KMH: f64 = 3.6;
 
 /// Tableau-10: distinct colours for series and station markers.
 const PALETTE: [RGBColor; 10] = [
@@ -655,12 +654,12 @@ fn draw_time_panels(area: &Area, trace: &Trace, marks: &[StationMark]) -> DrawRe
         Line::solid(
             "speed",
             PALETTE[0],
-            series(&|s| Some(s.speed_mps * MPS_TO_KMH)),
+            series(&|s| Some(s.speed_mps * KMH_PER_MPS)),
         ),
         Line::dashed(
             "target speed",
             BLACK.into(),
-            series(&|s| Some(s.target_speed_mps * MPS_TO_KMH)),
+            series(&|s| Some(s.target_speed_mps * KMH_PER_MPS)),
         ),
     ];
     let speed_y = y_range_of(&speed, &[]);
@@ -679,9 +678,9 @@ fn draw_time_panels(area: &Area, trace: &Trace, marks: &[StationMark]) -> DrawRe
     let mut accel = vec![Line::solid(
         "tractor",
         PALETTE[0],
-        series(&|s| Some(s.lat_accel_tractor_mps2 / STANDARD_GRAVITY_MPS2)),
+        series(&|s| Some(s.lat_accel_tractor_mps2 / G_MPS2)),
     )];
-    let trailer_accel = series(&|s| s.lat_accel_trailer_mps2.map(|a| a / STANDARD_GRAVITY_MPS2));
+    let trailer_accel = series(&|s| s.lat_accel_trailer_mps2.map(|a| a / G_MPS2));
     if !trailer_accel.is_empty() {
         accel.push(Line::solid("trailer", PALETTE[1], trailer_accel));
     }

@@ -21,7 +21,7 @@ use crate::control::{
 use crate::metrics::{ScenarioMetrics, Timing};
 use crate::road::mesh::RoadMesh;
 use crate::road::{Road, shipped_path};
-use crate::vehicle::tyre::G_MPS2;
+use crate::units::G_MPS2;
 use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 
 /// Controller period, s: 100 Hz (paper S-01).

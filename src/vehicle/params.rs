@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use super::VehicleError;
 use super::aero::SideAero;
-use super::tyre::{G_MPS2, TyreModel, TyreParams, load_index_max_kg};
+use super::tyre::{TyreModel, TyreParams, load_index_max_kg};
+use crate::units::G_MPS2;
 
 /// Principal moments of inertia about the CG, body axes (x forward, y left, z up) [kg·m²].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

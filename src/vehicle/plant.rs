@@ -13,7 +13,8 @@ use super::actuators::{SteeringActuator, capped_drive_force_n};
 use super::aero::UnitLoad;
 use super::params::{AxleParams, VehicleParams};
 use super::state::{BodyState, VehicleState, WheelState};
-use super::tyre::{G_MPS2, TyreModel};
+use super::tyre::TyreModel;
+use crate::units::G_MPS2;
 
 /// Out-of-bounds limits that count as divergence.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -5,8 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Standard gravity, used to turn a load-index mass into a force.
-pub const G_MPS2: f64 = 9.81;
+use crate::units::G_MPS2;
 
 /// One tyre (per tyre, not per dual pair). See `vehicles/README.md` for field sources.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

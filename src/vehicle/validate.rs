@@ -7,8 +7,9 @@ use nalgebra::{Point3, Vector2, Vector3};
 use rapier3d_f64::prelude::*;
 use serde::Serialize;
 
-use super::tyre::{G_MPS2, TyreModel};
+use super::tyre::TyreModel;
 use super::{Plant, PlantConfig, StartPose, VehicleError, VehicleParams, VehicleState};
+use crate::units::G_MPS2;
 
 /// One row of the validation table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
