@@ -35,14 +35,16 @@ pub enum ReportError {
         path: PathBuf,
         source: serde_json::Error,
     },
-    #[error("{path}: results schema version {found}, this build reads {expected}")]
+    #[error("{path}: results schema version {found}, this build reads {readable:?}")]
     Schema {
         path: PathBuf,
         found: u32,
-        expected: u32,
+        readable: Vec<u32>,
     },
     #[error("cannot serialise results: {0}")]
     Serialize(serde_json::Error),
+    #[error("{0}")]
+    Data(#[from] crate::data::DataError),
     #[error("merge: {0}")]
     Merge(String),
     #[error("report formatting: {0}")]
