@@ -1,84 +1,151 @@
 //! The viewer layout shipped inside every recording.
 //!
-//! The Rust SDK 0.36 expresses containers and views but has no setter for a 3D view's eye
-//! (`EyeControls3D`: tracked entity, position, look target). We build the layout with the SDK,
-//! then add the eye property to the *same* blueprint store before activating it, exactly where
-//! the Python SDK writes it (`view/<id>/EyeControls3D`).
+//! The Rust SDK 0.36 expresses containers and views but has no setter for a view's properties
+//! (a 3D view's eye and grid, a plot's time axis). We build the layout with the SDK, then add the
+//! properties to the *same* blueprint store before activating it, exactly where the Python SDK
+//! writes them (`view/<id>/<Archetype>`).
 
+use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial3DView, Tabs, TextLogView,
-    TimePanel, TimeSeriesView, Vertical,
+    BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
+    Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
-use rerun::external::re_sdk_types::blueprint::components::Eye3DKind;
+use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, LineGrid3D, TimeAxis};
+use rerun::external::re_sdk_types::datatypes::TimeRange;
 use rerun::log::LogMsg;
-use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
+use rerun::{
+    AsComponents, EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamResult,
+};
 
 use super::SIM_TIME;
-use super::columns::QUANTITIES;
-use crate::sim::Pose;
+use super::columns::{LoggedSeries, QUANTITIES};
 
 /// What the layout needs to know of a logged run.
 pub struct LoggedRun {
     pub prefix: String,
-    pub tractor: EntityPath,
-    /// Tractor pose at the first sample (`None` for an empty trace).
-    pub start: Option<Pose>,
+    /// The pinholes the chase and top views look through (`None` for an empty trace).
+    pub chase_camera: Option<EntityPath>,
+    pub top_camera: Option<EntityPath>,
+    /// Tractor position at the first sample.
+    pub start: Option<[f64; 3]>,
+    pub series: Vec<LoggedSeries>,
 }
 
-/// Chase camera: this far behind and above the tractor at the start, in its heading.
-const CHASE_BEHIND_M: f64 = 35.0;
-const CHASE_ABOVE_M: f64 = 15.0;
-/// Top view height above the tractor: about 100 m of road across a typical view.
-const TOP_ABOVE_M: f64 = 120.0;
-/// Quantities shown stacked; the rest share a tab group so every plot keeps a usable height.
-const STACKED: usize = 4;
+/// Quantities shown stacked (cross-track error, steer); the rest share a tab group so every plot
+/// is tall enough for its whole legend at 1600×1000.
+const STACKED: usize = 2;
+/// The grid is drawn this far below the road's lowest point so it never shows through the road.
+const GRID_BELOW_ROAD_M: f64 = 0.05;
 
-/// Layout: left, a chase view that follows the first run's tractor above a top (north-up) view
-/// that follows it too; right, the main plots stacked (cross-track error, steer, speed,
-/// lateral acceleration), the remaining plots as tabs, and the event log. Each plot view holds
-/// `/plots/<quantity>/**`, so runs of several controllers overlay.
-pub fn send(rec: &RecordingStream, runs: &[LoggedRun]) -> Result<(), String> {
+/// A property of one view: the view's blueprint path, the property archetype's name, its value.
+type ViewProperty = (EntityPath, &'static str, Box<dyn AsComponents>);
+
+/// Layout: left, a chase view through the first run's chase camera above a top (north-up)
+/// view through its top camera; right, cross-track error and steer stacked, the other plots as
+/// tabs, and the event log beside the colour legend. Each plot view holds `/plots/<quantity>/**`
+/// (runs of several controllers overlay) and shows the whole run. The side panels start
+/// collapsed so the views get the window. `ground_z_m` puts the 3D grid at road level.
+pub fn send(
+    rec: &RecordingStream,
+    runs: &[LoggedRun],
+    ground_z_m: Option<f64>,
+) -> Result<(), String> {
     // The SDK builds blueprints on a stream that obeys the RERUN environment variable and
     // panics when that yields nothing; refuse here instead (the data is already recorded).
     if !rerun::decide_logging_enabled(true) {
         return Err("RERUN=off in the environment: the data is saved, its layout is not".into());
     }
-    let scene = ["+ /road/**", "+ /runs/**"];
     let followed = runs.first();
     let chase_name = match followed {
-        Some(run) => format!("Chase: {} tractor", run.prefix),
+        Some(run) => format!("Chase: {}", run.prefix),
         None => "Road".to_owned(),
     };
-    let chase: ContainerLike = Spatial3DView::new(chase_name).with_contents(scene).into();
-    let top: ContainerLike = Spatial3DView::new("Top view (north up)")
-        .with_contents(scene)
+    // Each view sees the road, the runs and its own camera, not the other view's.
+    let contents = |hidden: fn(&LoggedRun) -> &Option<EntityPath>| {
+        let mut queries = vec!["+ /road/**".to_owned(), "+ /runs/**".to_owned()];
+        queries.extend(
+            runs.iter()
+                .filter_map(|r| hidden(r).as_ref())
+                .map(|camera| format!("- {camera}")),
+        );
+        queries
+    };
+    let chase: ContainerLike = Spatial3DView::new(chase_name)
+        .with_contents(contents(|r| &r.top_camera))
         .into();
-    let eyes: Vec<(EntityPath, EyeControls3D)> = match followed.and_then(|r| Some((r, r.start?))) {
-        Some((run, start)) => vec![
-            (view_path(&chase), chase_eye(&run.tractor, &start)),
-            (view_path(&top), top_eye(&run.tractor, &start)),
-        ],
-        None => Vec::new(),
-    };
+    let top: ContainerLike = Spatial3DView::new("Top view (north up)")
+        .with_contents(contents(|r| &r.chase_camera))
+        .into();
 
-    let plot = |q: &super::columns::Quantity| -> ContainerLike {
-        TimeSeriesView::new(q.title)
+    let mut properties: Vec<ViewProperty> = Vec::new();
+    for (view, camera) in [
+        (&chase, followed.and_then(|r| r.chase_camera.as_ref())),
+        (&top, followed.and_then(|r| r.top_camera.as_ref())),
+    ] {
+        if let (Some(camera), Some(start)) = (camera, followed.and_then(|r| r.start)) {
+            properties.push((
+                view_path(view),
+                "EyeControls3D",
+                Box::new(eye(camera, start)),
+            ));
+        }
+        if let Some(z) = ground_z_m {
+            let plane =
+                rerun::components::Plane3D::new([0.0, 0.0, 1.0], (z - GRID_BELOW_ROAD_M) as f32);
+            let grid = LineGrid3D::new().with_plane(plane);
+            properties.push((view_path(view), "LineGrid3D", Box::new(grid)));
+        }
+    }
+
+    let mut plot = |q: &super::columns::Quantity| -> ContainerLike {
+        let view: ContainerLike = TimeSeriesView::new(q.title)
             .with_origin(format!("/plots/{}", q.key))
-            .into()
+            .into();
+        let whole_run = TimeAxis::new().with_view_range(TimeRange::EVERYTHING);
+        properties.push((view_path(&view), "TimeAxis", Box::new(whole_run)));
+        view
     };
-    let mut plots: Vec<ContainerLike> = QUANTITIES[..STACKED].iter().map(plot).collect();
-    plots.push(Tabs::new(QUANTITIES[STACKED..].iter().map(plot)).into());
-    plots.push(TextLogView::new("Events").with_origin("/runs").into());
+    let mut right: Vec<ContainerLike> = QUANTITIES[..STACKED].iter().map(&mut plot).collect();
+    right.push(Tabs::new(QUANTITIES[STACKED..].iter().map(&mut plot)).into());
+    right.push(
+        Tabs::new([
+            TextLogView::new("Events").with_origin("/runs").into(),
+            TextDocumentView::new("Legend")
+                .with_origin("/road/legend")
+                .into(),
+        ])
+        .into(),
+    );
 
     let layout = Horizontal::new([
-        Vertical::new([chase, top]).into(),
-        Vertical::new(plots).into(),
+        Vertical::new([chase, top])
+            .with_row_shares([0.58, 0.42])
+            .into(),
+        Vertical::new(right)
+            .with_row_shares([0.3, 0.26, 0.26, 0.18])
+            .into(),
     ])
     .with_column_shares([0.55, 0.45]);
-    let blueprint =
-        Blueprint::new(layout).with_time_panel(TimePanel::new().with_timeline(SIM_TIME));
-    send_with_eyes(rec, &blueprint, &eyes).map_err(|e| e.to_string())
+    let blueprint = rerun::blueprint::Blueprint::new(layout)
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(
+            TimePanel::new()
+                .with_timeline(SIM_TIME)
+                .with_state(PanelState::Collapsed),
+        );
+    send_with_properties(rec, &blueprint, &properties).map_err(|e| e.to_string())
+}
+
+/// An eye that looks through `camera`. Position and look target are set only because the viewer
+/// keeps easing towards its default eye while they are unset, which makes a tracked camera lag.
+fn eye(camera: &EntityPath, start: [f64; 3]) -> EyeControls3D {
+    let target = start.map(|c| c as f32);
+    EyeControls3D::new()
+        .with_tracking_entity(camera)
+        .with_position([target[0], target[1] - 30.0, target[2] + 10.0])
+        .with_look_target(target)
+        .with_eye_up([0.0_f32, 0.0, 1.0])
 }
 
 fn view_path(view: &ContainerLike) -> EntityPath {
@@ -88,44 +155,12 @@ fn view_path(view: &ContainerLike) -> EntityPath {
     }
 }
 
-fn yaw_of(pose: &Pose) -> f64 {
-    let [x, y, z, w] = pose.rotation_xyzw;
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
-}
-
-fn chase_eye(tractor: &EntityPath, start: &Pose) -> EyeControls3D {
-    let [x, y, z] = start.position;
-    let yaw = yaw_of(start);
-    let eye = [
-        x - CHASE_BEHIND_M * yaw.cos(),
-        y - CHASE_BEHIND_M * yaw.sin(),
-        z + CHASE_ABOVE_M,
-    ];
-    EyeControls3D::new()
-        .with_kind(Eye3DKind::Orbital)
-        .with_tracking_entity(tractor)
-        .with_position(eye.map(|c| c as f32))
-        .with_look_target(start.position.map(|c| c as f32))
-        .with_eye_up([0.0_f32, 0.0, 1.0])
-}
-
-fn top_eye(tractor: &EntityPath, start: &Pose) -> EyeControls3D {
-    let [x, y, z] = start.position;
-    EyeControls3D::new()
-        .with_kind(Eye3DKind::Orbital)
-        .with_tracking_entity(tractor)
-        .with_position([x as f32, y as f32, (z + TOP_ABOVE_M) as f32])
-        .with_look_target(start.position.map(|c| c as f32))
-        // Looking straight down, "up" on screen is north.
-        .with_eye_up([0.0_f32, 1.0, 0.0])
-}
-
-/// Serialises `blueprint` through an in-memory stream, appends the eye properties to the same
+/// Serialises `blueprint` through an in-memory stream, appends the view properties to the same
 /// blueprint store, and sends everything to `rec` followed by the activation command.
-fn send_with_eyes(
+fn send_with_properties(
     rec: &RecordingStream,
-    blueprint: &Blueprint,
-    eyes: &[(EntityPath, EyeControls3D)],
+    blueprint: &rerun::blueprint::Blueprint,
+    properties: &[ViewProperty],
 ) -> RecordingStreamResult<()> {
     let app_id = rec
         .store_info()
@@ -153,17 +188,17 @@ fn send_with_eyes(
         // to activate, so send nothing rather than a half blueprint.
         return Ok(());
     };
-    let (eye_stream, eye_msgs) = RecordingStreamBuilder::new(app_id)
+    let (property_stream, property_msgs) = RecordingStreamBuilder::new(app_id)
         .recording_id(command.blueprint_id.recording_id().clone())
         .blueprint()
         .enabled(true)
         .memory()?;
-    eye_stream.set_time_sequence("blueprint", 0);
-    for (view, eye) in eyes {
-        eye_stream.log(view.join(&EntityPath::from("EyeControls3D")), eye)?;
+    property_stream.set_time_sequence("blueprint", 0);
+    for (view, name, property) in properties {
+        property_stream.log(view.join(&EntityPath::from(*name)), property.as_ref())?;
     }
     messages.extend(
-        eye_msgs
+        property_msgs
             .take()
             .into_iter()
             .filter(|msg| matches!(msg, LogMsg::ArrowMsg(id, _) if *id == command.blueprint_id)),

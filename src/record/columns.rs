@@ -7,6 +7,7 @@ use rerun::archetypes::{
 use rerun::components::{FillMode, InterpolationMode, LineStrip3D, TextLogLevel};
 use rerun::{EntityPath, EntityPathPart, RecordingStream, SerializedComponentColumn, TimeColumn};
 
+use super::cameras::{self, TopFraming};
 use super::style::palette;
 use super::{RecordError, SIM_TIME, STATION_MM};
 use crate::control::SegmentClass;
@@ -177,6 +178,20 @@ const BODIES: [(&str, BodyPose, BodyBox); 3] = [
 const LIFT_M: f64 = 0.15;
 /// Half-width of the station window when lifting plan and lookahead points onto the road.
 const PROJECTION_WINDOW_M: f64 = 30.0;
+/// Road sampling for the top camera's framing.
+const FRAMING_SAMPLE_M: f64 = 5.0;
+/// The tracking point (where the controller measures from) and the larger lookahead point (what
+/// it aims at) in colours no run palette entry or road colour uses, each labelled.
+const TRACKING_POINT_RGB: [u8; 3] = [255, 214, 0];
+const TRACKING_POINT_RADIUS_M: f32 = 0.45;
+const LOOKAHEAD_RGB: [u8; 3] = [255, 0, 255];
+const LOOKAHEAD_RADIUS_M: f32 = 0.7;
+
+/// A scalar series as logged: its entity and its legend name without the run.
+pub struct LoggedSeries {
+    pub entity: EntityPath,
+    pub name: String,
+}
 
 /// `/runs/<run>` and `/plots/<quantity>/<run>/<series>`; the run name is escaped as one part.
 pub fn run_path(run: &str, leaf: &str) -> EntityPath {
@@ -205,12 +220,20 @@ pub struct RunWriter<'a> {
 }
 
 impl RunWriter<'_> {
-    pub fn write_all(&self, boxes: &BodyBoxes, road: &Road) -> Result<(), RecordError> {
-        self.write_series()?;
+    /// Writes everything; returns the scalar series logged (their legends name the run only
+    /// once the recording holds several runs, see [`super::Recorder::finish`]).
+    pub fn write_all(
+        &self,
+        boxes: &BodyBoxes,
+        road: &Road,
+    ) -> Result<Vec<LoggedSeries>, RecordError> {
+        let series = self.write_series()?;
         self.write_bodies(boxes)?;
+        self.write_cameras(road)?;
         self.write_points(road)?;
         self.write_plan(road)?;
-        self.write_events()
+        self.write_events()?;
+        Ok(series)
     }
 
     fn index(&self, rows: &[usize]) -> [TimeColumn; 2] {
@@ -233,7 +256,8 @@ impl RunWriter<'_> {
             .map_err(|e| log_error(entity, e))
     }
 
-    fn write_series(&self) -> Result<(), RecordError> {
+    fn write_series(&self) -> Result<Vec<LoggedSeries>, RecordError> {
+        let mut logged = Vec::new();
         for quantity in QUANTITIES {
             let series: Vec<&Series> = SERIES
                 .iter()
@@ -252,8 +276,9 @@ impl RunWriter<'_> {
                 }
                 let entity = plot_path(quantity.key, self.run, s.name);
                 let colour = palette(self.run_index * series.len() + k);
+                let name = s.name.replace('_', " ");
                 let mut style = SeriesLines::new()
-                    .with_names([format!("{} {}", self.run, s.name.replace('_', " "))])
+                    .with_names([name.clone()])
                     .with_colors([colour]);
                 if quantity.step {
                     style = style.with_interpolation_mode(InterpolationMode::StepAfter);
@@ -266,9 +291,10 @@ impl RunWriter<'_> {
                     &rows,
                     Scalars::new(values).columns_of_unit_batches(),
                 )?;
+                logged.push(LoggedSeries { entity, name });
             }
         }
-        Ok(())
+        Ok(logged)
     }
 
     fn write_bodies(&self, boxes: &BodyBoxes) -> Result<(), RecordError> {
@@ -312,6 +338,40 @@ impl RunWriter<'_> {
         Ok(())
     }
 
+    /// The chase camera rides on the tractor (static, no per-row cost); the top camera is
+    /// static over a short road, else one translation per pose row above the tractor.
+    fn write_cameras(&self, road: &Road) -> Result<(), RecordError> {
+        let samples = &self.trace.samples;
+        if samples.is_empty() {
+            return Ok(());
+        }
+        let chase = cameras::chase_camera_path(self.run);
+        self.rec
+            .log_static(chase.clone(), &cameras::chase_camera())
+            .map_err(|e| log_error(&chase, e))?;
+        let camera = cameras::top_camera_path(self.run);
+        self.rec
+            .log_static(camera.clone(), &cameras::top_camera())
+            .map_err(|e| log_error(&camera, e))?;
+
+        let max_speed = samples.iter().map(|s| s.speed_mps).fold(0.0, f64::max);
+        let rig = cameras::top_rig_path(self.run);
+        match cameras::top_framing(road, max_speed, FRAMING_SAMPLE_M) {
+            TopFraming::Fixed(position) => self
+                .rec
+                .log_static(rig.clone(), &Transform3D::from_translation(f32x3(position)))
+                .map_err(|e| log_error(&rig, e)),
+            TopFraming::Follow { above_m } => {
+                let translations = self.pose_rows.iter().map(|&i| {
+                    let [x, y, z] = samples[i].tractor.position;
+                    f32x3([x, y, z + above_m])
+                });
+                let rig_rows = Transform3D::update_fields().with_many_translation(translations);
+                self.send(&rig, &self.pose_rows, rig_rows.columns_of_unit_batches())
+            }
+        }
+    }
+
     fn write_points(&self, road: &Road) -> Result<(), RecordError> {
         let samples = &self.trace.samples;
         let rows = &self.pose_rows;
@@ -327,7 +387,7 @@ impl RunWriter<'_> {
             .iter()
             .map(|&i| samples[i].wheel_contacts.len())
             .collect();
-        self.static_points_style(&entity, [40, 40, 40], 0.12)?;
+        self.static_points_style(&entity, [40, 40, 40], 0.12, None)?;
         self.send(
             &entity,
             rows,
@@ -336,7 +396,12 @@ impl RunWriter<'_> {
 
         let entity = run_path(self.run, "tracking_point");
         let points = rows.iter().map(|&i| f32x3(samples[i].tracking_point));
-        self.static_points_style(&entity, [255, 255, 255], 0.25)?;
+        self.static_points_style(
+            &entity,
+            TRACKING_POINT_RGB,
+            TRACKING_POINT_RADIUS_M,
+            Some("tracking point"),
+        )?;
         self.send(
             &entity,
             rows,
@@ -355,7 +420,12 @@ impl RunWriter<'_> {
             .collect();
         if lookahead.iter().any(Option::is_some) {
             let lengths: Vec<usize> = lookahead.iter().map(|p| usize::from(p.is_some())).collect();
-            self.static_points_style(&entity, palette(self.run_index), 0.35)?;
+            self.static_points_style(
+                &entity,
+                LOOKAHEAD_RGB,
+                LOOKAHEAD_RADIUS_M,
+                Some("lookahead"),
+            )?;
             let points = Points3D::new(lookahead.into_iter().flatten());
             self.send(&entity, rows, points.columns(lengths))?;
         }
@@ -367,10 +437,14 @@ impl RunWriter<'_> {
         entity: &EntityPath,
         rgb: [u8; 3],
         radius_m: f32,
+        label: Option<&str>,
     ) -> Result<(), RecordError> {
-        let style = Points3D::update_fields()
+        let mut style = Points3D::update_fields()
             .with_colors([rgb])
             .with_radii([radius_m]);
+        if let Some(label) = label {
+            style = style.with_labels([label]).with_show_labels(true);
+        }
         self.rec
             .log_static(entity.clone(), &style)
             .map_err(|e| log_error(entity, e))

@@ -6,10 +6,10 @@ use std::io::BufReader;
 use std::path::Path;
 
 use re_log_encoding::DecoderApp;
-use rerun::archetypes::Scalars;
+use rerun::archetypes::{Scalars, SeriesLines};
 use rerun::log::{Chunk, LogMsg};
 
-use super::RecordError;
+use super::{RecordError, SIM_TIME};
 
 /// Row counts of one entity: static rows and temporal rows per timeline.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -87,6 +87,23 @@ impl RecordingContents {
     /// True when the file asks the viewer to activate its blueprint.
     pub fn blueprint_activated(&self) -> bool {
         self.blueprint_activated
+    }
+
+    /// The legend name of the series at `entity` (its `SeriesLines` name): the static row
+    /// written last (highest row id) wins, as in the viewer; file order does not say which.
+    pub fn series_name(&self, entity: &str) -> Option<String> {
+        let component = SeriesLines::descriptor_names().component;
+        self.chunks
+            .iter()
+            .filter(|c| c.is_static() && c.entity_path().to_string() == entity)
+            .flat_map(|c| {
+                let rows = c.iter_component_indices(SIM_TIME.into(), component);
+                rows.zip(c.iter_slices::<String>(component))
+                    .filter_map(|((_, row), names)| Some((row, names.first()?.to_string())))
+                    .collect::<Vec<_>>()
+            })
+            .max_by_key(|(row, _)| *row)
+            .map(|(_, name)| name)
     }
 
     /// The `Scalars` of `entity` as (raw time on `timeline`, value), sorted by time. Duration

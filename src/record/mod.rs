@@ -7,9 +7,12 @@
 //! out as one column (`send_columns`) instead of one call per scalar.
 //!
 //! Entity layout (stable: the blueprint, the tests and `scripts/check_recording.py` rely on it):
-//! - `/road/{centreline,lane_edges,mesh}` static geometry, world frame (x east, y north, z up);
+//! - `/road/{centreline,lane_edges,mesh}` static geometry, world frame (x east, y north, z up),
+//!   `/road/{provenance,legend}` text;
 //! - `/runs/<run>/{tractor,fifth_wheel,trailer}` boxes with world_from_body transforms,
 //!   `/runs/<run>/{wheel_contacts,tracking_point,lookahead_point,plan,events}`;
+//! - `/runs/<run>/tractor/chase_camera` and `/runs/<run>/top_view/camera`: the pinholes the
+//!   chase and top views look through (the views track them, so their framing is the file's);
 //! - `/plots/<quantity>/<run>/<series>` scalar series, so one time-series view per quantity
 //!   overlays every run (controller) of the recording.
 //!
@@ -25,6 +28,8 @@ pub use mode::{DEFAULT_VIEWER_URL, RerunMode};
 
 #[cfg(feature = "rerun")]
 mod blueprint;
+#[cfg(feature = "rerun")]
+mod cameras;
 #[cfg(feature = "rerun")]
 mod columns;
 #[cfg(feature = "rerun")]

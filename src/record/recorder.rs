@@ -4,13 +4,14 @@ use std::net::{TcpStream, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use rerun::archetypes::{LineStrips3D, Mesh3D, TextDocument, ViewCoordinates};
+use rerun::archetypes::{LineStrips3D, Mesh3D, SeriesLines, TextDocument, ViewCoordinates};
 use rerun::components::LineStrip3D;
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder};
 
 use super::blueprint::{self, LoggedRun};
-use super::columns::{RunWriter, decimated_rows, f32x3, log_error, run_path};
-use super::style::{grade_colour, height_colour};
+use super::cameras;
+use super::columns::{RunWriter, decimated_rows, f32x3, log_error};
+use super::style::{ROAD_SURFACE_RGB, grade_colour};
 use super::{RecordError, RerunMode};
 use crate::metrics::LaneLines;
 use crate::road::mesh::RoadMesh;
@@ -43,6 +44,8 @@ pub struct Recorder {
     target: String,
     path: Option<PathBuf>,
     runs: Vec<LoggedRun>,
+    /// Lowest point of the road surface, where the views draw their ground grid.
+    ground_z_m: Option<f64>,
 }
 
 impl Recorder {
@@ -104,6 +107,7 @@ impl Recorder {
             target,
             path,
             runs: Vec::new(),
+            ground_z_m: None,
         }))
     }
 
@@ -113,7 +117,8 @@ impl Recorder {
     }
 
     /// Static road geometry: the centreline (strips coloured by grade), the tracked lane's edges
-    /// and the surface mesh (coloured by height), all in the world frame.
+    /// and the surface mesh (one neutral colour: height reads from the 3D view and the grid at
+    /// road level), all in the world frame, plus a legend of the colours.
     pub fn log_road(&mut self, road: &Road, mesh: &RoadMesh) -> Result<(), RecordError> {
         let length = road.length_m();
         let n = (length / ROAD_SAMPLE_M).ceil().max(1.0) as usize;
@@ -164,17 +169,15 @@ impl Recorder {
         )?;
 
         let vertices = mesh.vertices();
-        let (z_min, z_max) = vertices
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v.z), hi.max(v.z))
-            });
+        let z_min = vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+        self.ground_z_m = z_min.is_finite().then_some(z_min);
         self.log_static(
             "/road/mesh",
             &Mesh3D::new(vertices.iter().map(|v| f32x3(v.coords.into())))
                 .with_triangle_indices(mesh.triangles().iter().copied())
-                .with_vertex_colors(vertices.iter().map(|v| height_colour(v.z, z_min, z_max))),
+                .with_albedo_factor(ROAD_SURFACE_RGB),
         )?;
+        self.log_static("/road/legend", &TextDocument::new(LEGEND))?;
 
         // The attribution travels with the recording as it does with plots and tables.
         self.log_static(
@@ -218,11 +221,14 @@ impl Recorder {
             pose_rows: decimated_rows(n, trace.sample_dt_s, POSE_RATE_HZ),
             plan_rows: decimated_rows(n, trace.sample_dt_s, PLAN_RATE_HZ),
         };
-        writer.write_all(boxes, road)?;
+        let series = writer.write_all(boxes, road)?;
+        let has_cameras = !trace.samples.is_empty();
         self.runs.push(LoggedRun {
             prefix: run_prefix.to_owned(),
-            tractor: run_path(run_prefix, "tractor"),
-            start: trace.samples.first().map(|s| s.tractor),
+            chase_camera: has_cameras.then(|| cameras::chase_camera_path(run_prefix)),
+            top_camera: has_cameras.then(|| cameras::top_camera_path(run_prefix)),
+            start: trace.samples.first().map(|s| s.tractor.position),
+            series,
         });
         Ok(())
     }
@@ -234,7 +240,10 @@ impl Recorder {
             target: self.target.clone(),
             message,
         };
-        let layout = blueprint::send(&self.rec, &self.runs).map_err(finish_error);
+        let named = self
+            .name_runs_in_legends()
+            .map_err(|e| finish_error(e.to_string()));
+        let layout = blueprint::send(&self.rec, &self.runs, self.ground_z_m).map_err(finish_error);
         let flushed = self
             .rec
             .flush_blocking()
@@ -243,9 +252,28 @@ impl Recorder {
         // the data is complete on disk even when the layout failed.
         let Self { rec, path, .. } = self;
         drop(rec);
+        named?;
         layout?;
         flushed?;
         Ok(path)
+    }
+
+    /// Legends say "steer axle"; only when runs share the recording (their plots overlay) do
+    /// they need the run too, so the names are rewritten once the last run is in.
+    fn name_runs_in_legends(&self) -> Result<(), RecordError> {
+        if self.runs.len() < 2 {
+            return Ok(());
+        }
+        for run in &self.runs {
+            for series in &run.series {
+                let name = SeriesLines::update_fields()
+                    .with_names([format!("{} {}", run.prefix, series.name)]);
+                self.rec
+                    .log_static(series.entity.clone(), &name)
+                    .map_err(|e| log_error(&series.entity, e))?;
+            }
+        }
+        Ok(())
     }
 
     fn log_static(
@@ -259,6 +287,14 @@ impl Recorder {
             .map_err(|e| log_error(&entity, e))
     }
 }
+
+/// What the colours of the 3D views mean (shown beside the event log).
+const LEGEND: &str = "Road: grey surface; white lines are the lane edges the lane verdict scores \
+against; the centreline is coloured by grade (blue downhill, grey flat, red uphill, full colour \
+at 6 %); the grid lies at the road's lowest point.\n\
+Runs: boxes in the run's colour; the yellow ball is the tracking point, the larger magenta ball \
+the lookahead point; dark dots are wheel contacts; the thin line in the run's colour is the \
+controller's plan.";
 
 fn file_stem(scenario: &str) -> String {
     let stem: String = scenario

@@ -1,4 +1,4 @@
-//! Colours: a run palette for overlays and the colour maps for grade and height.
+//! Colours: a run palette for overlays, the road surface and the colour map for grade.
 
 /// Tableau-10: distinct, colour-blind-tolerant line colours for runs and series.
 const PALETTE: [[u8; 3]; 10] = [
@@ -17,14 +17,8 @@ const PALETTE: [[u8; 3]; 10] = [
 /// Diverging blue (downhill) – grey (flat) – red (uphill).
 const DIVERGING: [[u8; 3]; 3] = [[49, 104, 196], [200, 200, 200], [214, 47, 39]];
 
-/// Viridis in 5 stops: low (purple) to high (yellow) for heights.
-const SEQUENTIAL: [[u8; 3]; 5] = [
-    [68, 1, 84],
-    [59, 82, 139],
-    [33, 145, 140],
-    [94, 201, 98],
-    [253, 231, 37],
-];
+/// Asphalt grey: neutral under every run colour, darker than the white lane edges.
+pub const ROAD_SURFACE_RGB: [u8; 3] = [105, 105, 110];
 
 pub fn palette(index: usize) -> [u8; 3] {
     PALETTE[index % PALETTE.len()]
@@ -33,17 +27,6 @@ pub fn palette(index: usize) -> [u8; 3] {
 /// Grade colour, saturating at ±`full_scale` (a fraction, 0.06 = 6 %).
 pub fn grade_colour(grade: f64, full_scale: f64) -> [u8; 3] {
     interpolate(&DIVERGING, 0.5 + 0.5 * grade / full_scale)
-}
-
-/// Height colour over [z_min, z_max].
-pub fn height_colour(z_m: f64, z_min_m: f64, z_max_m: f64) -> [u8; 3] {
-    let span = z_max_m - z_min_m;
-    let t = if span > 0.0 {
-        (z_m - z_min_m) / span
-    } else {
-        0.5
-    };
-    interpolate(&SEQUENTIAL, t)
 }
 
 /// Piecewise-linear colour map over evenly spaced stops, t clamped to [0, 1] (NaN → first stop).
@@ -67,12 +50,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn colour_maps_hit_their_end_stops_and_clamp() {
+    fn colour_map_hits_its_end_stops_and_clamps() {
         assert_eq!(grade_colour(-0.06, 0.06), DIVERGING[0]);
         assert_eq!(grade_colour(0.0, 0.06), DIVERGING[1]);
         assert_eq!(grade_colour(0.5, 0.06), DIVERGING[2]);
-        assert_eq!(height_colour(10.0, 0.0, 10.0), SEQUENTIAL[4]);
-        assert_eq!(height_colour(-3.0, 0.0, 10.0), SEQUENTIAL[0]);
-        assert_eq!(height_colour(f64::NAN, 0.0, 10.0), SEQUENTIAL[0]);
+        assert_eq!(grade_colour(f64::NAN, 0.06), DIVERGING[0]);
     }
 }

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Screenshot of a truckbench recording in the real Rerun viewer, on a machine without a display.
+#
+#   scripts/screenshot_recording.sh FILE.rrd OUT.png [TIME_S]
+#
+# Opens FILE.rrd in a headless viewer (software Vulkan), lets it play from the start for TIME_S
+# seconds of wall time (default 5; playback runs at 1x, so the picture shows the run at about
+# TIME_S, give or take the file's load time), and saves the whole window to OUT.png.
+# Window size: TRUCKBENCH_SCREENSHOT_SIZE (default 1600x1000); viewer port:
+# TRUCKBENCH_SCREENSHOT_PORT (default 9877).
+#
+# Prerequisites (not in CI: they are system packages):
+#   pip install rerun-sdk==0.36.3                      # the viewer (`rerun`) and its Python client
+#   apt-get install mesa-vulkan-drivers libvulkan1     # lavapipe, a CPU Vulkan driver
+# OpenGL software rendering does not work with this viewer; Vulkan (lavapipe) does.
+set -euo pipefail
+
+usage() {
+    echo "usage: $0 FILE.rrd OUT.png [TIME_S]" >&2
+    exit 2
+}
+[[ $# -ge 2 && $# -le 3 ]] || usage
+rrd=$1
+out=$2
+time_s=${3:-5}
+size=${TRUCKBENCH_SCREENSHOT_SIZE:-1600x1000}
+port=${TRUCKBENCH_SCREENSHOT_PORT:-9877}
+
+[[ -f $rrd ]] || { echo "error: no recording at $rrd" >&2; exit 2; }
+[[ $time_s =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "error: TIME_S must be seconds, got '$time_s'" >&2; exit 2; }
+command -v rerun >/dev/null || {
+    echo "error: no 'rerun' viewer on PATH; install it with: pip install rerun-sdk==0.36.3" >&2
+    exit 3
+}
+python3 -c 'import rerun.experimental' 2>/dev/null || {
+    echo "error: python3 cannot import rerun; install it with: pip install rerun-sdk==0.36.3" >&2
+    exit 3
+}
+version=$(rerun --version 2>/dev/null | head -n 1 | awk '{print $2}')
+[[ $version == 0.36.3 ]] || echo "warning: rerun $version; the recordings are written for 0.36.3" >&2
+if ! ls /usr/share/vulkan/icd.d/lvp_icd.*.json >/dev/null 2>&1; then
+    echo "error: no lavapipe Vulkan driver (/usr/share/vulkan/icd.d/lvp_icd.*.json);" \
+        "install it with: apt-get install mesa-vulkan-drivers libvulkan1" >&2
+    exit 3
+fi
+
+out_abs=$(cd "$(dirname "$out")" && pwd)/$(basename "$out")
+rm -f "$out_abs"
+log=$(mktemp)
+rerun "$rrd" --headless --renderer vulkan --window-size "$size" --port "$port" \
+    --hide-welcome-screen >"$log" 2>&1 &
+viewer=$!
+trap 'kill "$viewer" 2>/dev/null || true; wait "$viewer" 2>/dev/null || true; rm -f "$log"' EXIT
+
+python3 - "$port" "$time_s" "$out_abs" "$viewer" "$log" <<'EOF'
+import os, socket, sys, time
+
+port, time_s, out, viewer, log = int(sys.argv[1]), float(sys.argv[2]), sys.argv[3], int(sys.argv[4]), sys.argv[5]
+deadline = time.monotonic() + 60
+while True:
+    try:
+        socket.create_connection(("127.0.0.1", port), timeout=1).close()
+        break
+    except OSError:
+        alive = os.path.exists(f"/proc/{viewer}")
+        if not alive or time.monotonic() > deadline:
+            sys.exit("error: the viewer did not start; its log:\n" + open(log).read()[-3000:])
+        time.sleep(0.2)
+time.sleep(time_s)
+from rerun.experimental import ViewerClient
+
+ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy").save_screenshot(out)
+for _ in range(100):  # the viewer writes the file on its next frame
+    if os.path.exists(out) and os.path.getsize(out) > 0:
+        time.sleep(0.5)
+        break
+    time.sleep(0.1)
+else:
+    sys.exit(f"error: the viewer wrote no screenshot to {out}")
+EOF
+echo "$out"
