@@ -3,16 +3,19 @@
 #
 #   scripts/screenshot_recording.sh FILE.rrd OUT.png [TIME_S]
 #
-# Opens FILE.rrd in a headless viewer (software Vulkan), lets it play from the start for TIME_S
-# seconds of wall time (default 5; playback runs at 1x, so the picture shows the run at about
-# TIME_S, give or take the file's load time), and saves the whole window to OUT.png.
+# Opens FILE.rrd in a headless viewer (software Vulkan), lets it load, and saves the whole window
+# to OUT.png at whatever time the viewer stands on then: seen here, the start (paused) or the end
+# of the run (following the data), depending on the file; the time bar in the picture says which.
+# TIME_S (a time inside the run) is refused: the headless viewer of 0.36.3 cannot be told a time,
+# and cutting the file at TIME_S with `rerun rrd split` re-chunks static data component by
+# component, which breaks the camera and body transforms (the views then show only the road).
 # Window size: TRUCKBENCH_SCREENSHOT_SIZE (default 1600x1000); viewer port:
 # TRUCKBENCH_SCREENSHOT_PORT (default 9877).
 #
 # Prerequisites (not in CI: they are system packages):
 #   pip install rerun-sdk==0.36.3                      # the viewer (`rerun`) and its Python client
 #   apt-get install mesa-vulkan-drivers libvulkan1     # lavapipe, a CPU Vulkan driver
-# OpenGL software rendering does not work with this viewer; Vulkan (lavapipe) does.
+# Vulkan (lavapipe) works; software OpenGL was reported not to.
 set -euo pipefail
 
 usage() {
@@ -22,12 +25,15 @@ usage() {
 [[ $# -ge 2 && $# -le 3 ]] || usage
 rrd=$1
 out=$2
-time_s=${3:-5}
+if [[ $# -eq 3 ]]; then
+    echo "error: TIME_S ($3) is not supported: the headless Rerun 0.36.3 viewer cannot be told a" \
+        "time (see the comment at the top of $0)" >&2
+    exit 2
+fi
 size=${TRUCKBENCH_SCREENSHOT_SIZE:-1600x1000}
 port=${TRUCKBENCH_SCREENSHOT_PORT:-9877}
 
 [[ -f $rrd ]] || { echo "error: no recording at $rrd" >&2; exit 2; }
-[[ $time_s =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "error: TIME_S must be seconds, got '$time_s'" >&2; exit 2; }
 command -v rerun >/dev/null || {
     echo "error: no 'rerun' viewer on PATH; install it with: pip install rerun-sdk==0.36.3" >&2
     exit 3
@@ -52,10 +58,12 @@ rerun "$rrd" --headless --renderer vulkan --window-size "$size" --port "$port" \
 viewer=$!
 trap 'kill "$viewer" 2>/dev/null || true; wait "$viewer" 2>/dev/null || true; rm -f "$log"' EXIT
 
-python3 - "$port" "$time_s" "$out_abs" "$viewer" "$log" <<'EOF'
+python3 - "$port" "$out_abs" "$viewer" "$log" <<'EOF'
 import os, socket, sys, time
 
-port, time_s, out, viewer, log = int(sys.argv[1]), float(sys.argv[2]), sys.argv[3], int(sys.argv[4]), sys.argv[5]
+port, out, viewer, log = int(sys.argv[1]), sys.argv[2], int(sys.argv[3]), sys.argv[4]
+# Loading a 30 MB recording takes a few seconds on two cores; notifications fade by then too.
+SETTLE_S = 8.0
 deadline = time.monotonic() + 60
 while True:
     try:
@@ -66,7 +74,7 @@ while True:
         if not alive or time.monotonic() > deadline:
             sys.exit("error: the viewer did not start; its log:\n" + open(log).read()[-3000:])
         time.sleep(0.2)
-time.sleep(time_s)
+time.sleep(SETTLE_S)
 from rerun.experimental import ViewerClient
 
 ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy").save_screenshot(out)
