@@ -3,9 +3,11 @@
 #
 #   scripts/screenshot_recording.sh FILE.rrd OUT.png [TIME_S]
 #
-# Opens FILE.rrd in a headless viewer (software Vulkan), lets it load, and saves the whole window
-# to OUT.png at whatever time the viewer stands on then: seen here, the start (paused) or the end
-# of the run (following the data), depending on the file; the time bar in the picture says which.
+# Opens FILE.rrd in a headless viewer (software Vulkan), lets it load for a few seconds and saves
+# the whole window to OUT.png at whatever time the viewer stands on then. Seen here: the end of
+# the 2 MB lane change and 7 MB figure-eight runs (the viewer follows the data), about 15 s into
+# the 30 MB Cabbage Hill run (it plays that one from the start); the time bar in the picture
+# says which.
 # TIME_S (a time inside the run) is refused: the headless viewer of 0.36.3 cannot be told a time,
 # and cutting the file at TIME_S with `rerun rrd split` re-chunks static data component by
 # component, which breaks the camera and body transforms (the views then show only the road).
@@ -50,13 +52,20 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd.*.json >/dev/null 2>&1; then
     exit 3
 fi
 
+if python3 -c "import socket,sys; socket.create_connection(('127.0.0.1', int(sys.argv[1])), timeout=1)" "$port" 2>/dev/null; then
+    echo "error: port $port is taken (another viewer?); set TRUCKBENCH_SCREENSHOT_PORT" >&2
+    exit 3
+fi
+
 out_abs=$(cd "$(dirname "$out")" && pwd)/$(basename "$out")
 rm -f "$out_abs"
 log=$(mktemp)
-rerun "$rrd" --headless --renderer vulkan --window-size "$size" --port "$port" \
+# `rerun` is often a wrapper that starts the viewer as a child: run it in a session of its own and
+# end that whole process group, so no viewer outlives the script (and keeps the port).
+setsid rerun "$rrd" --headless --renderer vulkan --window-size "$size" --port "$port" \
     --hide-welcome-screen >"$log" 2>&1 &
 viewer=$!
-trap 'kill "$viewer" 2>/dev/null || true; wait "$viewer" 2>/dev/null || true; rm -f "$log"' EXIT
+trap 'kill -- -"$viewer" 2>/dev/null || true; wait "$viewer" 2>/dev/null || true; rm -f "$log"' EXIT
 
 python3 - "$port" "$out_abs" "$viewer" "$log" <<'EOF'
 import os, socket, sys, time
