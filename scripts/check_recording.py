@@ -5,7 +5,8 @@ Checks that each .rrd
   1. passes `rerun rrd verify` (the viewer's own loader interprets every chunk),
   2. holds one recording store with the road geometry, and per run the tractor transforms and
      the cross-track-error series on both timelines (sim_time, station_mm), with finite values,
-  3. carries an activated blueprint whose two 3D views have eye controls (follow the tractor).
+  3. carries an activated blueprint whose two 3D views have eye controls (they look through the
+     chase and top cameras logged with each run).
 
 Usage (CI may run it optionally; it needs `pip install rerun-sdk==0.36.3`):
     cargo run --release --example record_synthetic -- /tmp/rrd
