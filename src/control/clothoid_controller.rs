@@ -233,7 +233,7 @@ pub struct ClothoidConfig {
     /// `latency_compensation_s` 0.45 and `lead.tau_zero_s` 0.8 +0.18 / +0.16 / +0.07 m. The
     /// longer lookahead costs the curved roads: 1.0 s everywhere raises the I-5 steer-axle RMS
     /// from 0.023 to 0.061 m and ISO 3888-1 leaves its cones, because the stiffness of the
-    /// position loop falls as 1/L². So the default stays 0 and `benches/suites/paper.json`
+    /// position loop falls as 1/L². So the default stays 0 and `suites/paper.json`
     /// sets 1.0 s for the FHWA runs only.
     pub min_lookahead_time_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
