@@ -436,7 +436,7 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     }
     writeln!(
         md,
-        "## Controller comparison (RMS CTE, m; max |a_y| in g)\n"
+        "## Controller comparison (RMS CTE, m; max |a_y| in g; steer-rate RMS in rad/s)\n"
     )?;
     let mut groups: BTreeMap<(String, String), Vec<&RunResult>> = BTreeMap::new();
     for r in runs {
@@ -447,20 +447,21 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     }
     writeln!(
         md,
-        "| road | vehicle | controller | SA | TR | TT | max SA | max \\|a_y\\| | status |"
+        "| road | vehicle | controller | SA | TR | TT | max SA | max \\|a_y\\| | steer rate | status |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
     for ((road, veh), rs) in groups {
         for r in rs {
             writeln!(
                 md,
-                "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {:?} |",
+                "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {} | {:?} |",
                 r.controller,
                 fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.drive_axle.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.trailer_axle?.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.max_abs)), 3),
                 fmt_opt(metric(r, |m| Some(m.lat_accel_tractor_g.max_abs)), 3),
+                fmt_opt(metric(r, |m| Some(m.steer_rate_radps.rms)), 4),
                 r.status
             )?;
         }
