@@ -163,6 +163,10 @@ pub struct ActuationDisturbance {
     /// Road-wheel rate limit, rad/s.
     #[serde(default)]
     pub steer_rate_max_radps: Option<f64>,
+    /// Free play between demand and road wheels, full width, rad (0 … 0.1; a worn column's
+    /// 2–3° of hand wheel at a 1:18 ratio is ≈ 0.002–0.003 rad at the wheels).
+    #[serde(default)]
+    pub steer_free_play_rad: Option<f64>,
 }
 
 /// A refused disturbance config, naming the field.
@@ -276,10 +280,19 @@ impl Disturbances {
             for (field, v) in [
                 ("actuation.steer_delay_s", a.steer_delay_s),
                 ("actuation.steer_lag_s", a.steer_lag_s),
+                ("actuation.steer_free_play_rad", a.steer_free_play_rad),
             ] {
                 if let Some(v) = v {
                     non_negative(field, v)?;
                 }
+            }
+            if let Some(b) = a.steer_free_play_rad
+                && b > 0.1
+            {
+                return Err(DisturbanceError {
+                    field: "actuation.steer_free_play_rad".into(),
+                    message: format!("must be ≤ 0.1 rad at the road wheels, got {b}"),
+                });
             }
             if let Some(r) = a.steer_rate_max_radps
                 && !(r > 0.0 && r.is_finite())
@@ -369,6 +382,7 @@ impl Disturbances {
             s.delay_s = a.steer_delay_s.unwrap_or(s.delay_s);
             s.lag_s = a.steer_lag_s.unwrap_or(s.lag_s);
             s.max_rate_radps = a.steer_rate_max_radps.unwrap_or(s.max_rate_radps);
+            s.free_play_rad = a.steer_free_play_rad.unwrap_or(s.free_play_rad);
         }
     }
 }

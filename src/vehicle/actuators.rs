@@ -4,13 +4,15 @@ use std::collections::VecDeque;
 
 use super::params::{PowertrainParams, SteeringParams};
 
-/// Road-wheel steering: angle limit → transport delay → first-order lag with rate limit
-/// (pattern of Autoware `SimModelDelaySteerAcc`).
+/// Road-wheel steering: angle limit → transport delay → free play → first-order lag with rate
+/// limit (pattern of Autoware `SimModelDelaySteerAcc`).
 #[derive(Debug, Clone)]
 pub struct SteeringActuator {
     params: SteeringParams,
     delay_line: VecDeque<f64>,
     command_rad: f64,
+    /// Demand after the free play: within ±free_play/2 of the delayed demand.
+    engaged_rad: f64,
     angle_rad: f64,
 }
 
@@ -22,6 +24,7 @@ impl SteeringActuator {
             params: params.clone(),
             delay_line: std::iter::repeat_n(a, n).collect(),
             command_rad: a,
+            engaged_rad: a,
             angle_rad: a,
         }
     }
@@ -39,8 +42,13 @@ impl SteeringActuator {
         self.delay_line.push_back(self.command_rad);
         let demand = self.delay_line.pop_front().unwrap_or(self.command_rad);
         let p = &self.params;
+        let half_play = 0.5 * p.free_play_rad;
+        self.engaged_rad = self
+            .engaged_rad
+            .clamp(demand - half_play, demand + half_play);
         let tau = p.lag_s.max(dt_s);
-        let rate = ((demand - self.angle_rad) / tau).clamp(-p.max_rate_radps, p.max_rate_radps);
+        let rate =
+            ((self.engaged_rad - self.angle_rad) / tau).clamp(-p.max_rate_radps, p.max_rate_radps);
         self.angle_rad = (self.angle_rad + rate * dt_s).clamp(-p.max_angle_rad, p.max_angle_rad);
         self.angle_rad
     }
@@ -88,7 +96,64 @@ mod tests {
             lag_s: 0.1,
             delay_s,
             ackermann: true,
+            free_play_rad: 0.0,
         }
+    }
+
+    /// Angle after `t_s` of a step to `u` from 0, physics at 1 ms.
+    fn step_response(p: &SteeringParams, u: f64, t_s: f64) -> f64 {
+        let mut a = SteeringActuator::new(p, 0.001, 0.0);
+        a.set_command(u);
+        let mut angle = 0.0;
+        for _ in 0..(t_s / 0.001).round() as usize {
+            angle = a.step(0.001);
+        }
+        angle
+    }
+
+    #[test]
+    fn a_slow_simulator_steering_is_a_pure_delay_then_a_first_order_lag() {
+        // 0.24 s delay + 0.27 s lag, a common simulator default; rate limit out of the way.
+        let p = SteeringParams {
+            delay_s: 0.24,
+            lag_s: 0.27,
+            max_rate_radps: 10.0,
+            ..steering(0.0)
+        };
+        assert_eq!(step_response(&p, 0.05, 0.24), 0.0);
+        for t in [0.3, 0.51, 1.0] {
+            // Explicit Euler at 1 ms against exp(−(t − d)/τ): within 0.5 % of the step.
+            let exact = 0.05 * (1.0 - (-(t - 0.24) / 0.27_f64).exp());
+            let got = step_response(&p, 0.05, t);
+            assert!(
+                (got - exact).abs() < 0.005 * 0.05,
+                "t {t}: {got} vs {exact}"
+            );
+        }
+    }
+
+    #[test]
+    fn free_play_swallows_small_reversals_and_offsets_larger_moves_by_half_of_it() {
+        let p = SteeringParams {
+            free_play_rad: 0.02,
+            max_rate_radps: 10.0,
+            ..steering(0.0)
+        };
+        // Inside the play the wheels stay where they are.
+        assert_eq!(step_response(&p, 0.009, 2.0), 0.0);
+        // Beyond it they settle half the play short of the demand.
+        assert!((step_response(&p, 0.05, 2.0) - 0.04).abs() < 1e-6);
+        let mut a = SteeringActuator::new(&p, 0.001, 0.0);
+        a.set_command(0.05);
+        for _ in 0..2000 {
+            a.step(0.001);
+        }
+        // A reversal smaller than the play does not move them back.
+        a.set_command(0.035);
+        for _ in 0..2000 {
+            a.step(0.001);
+        }
+        assert!((a.angle_rad() - 0.04).abs() < 1e-6);
     }
 
     #[test]

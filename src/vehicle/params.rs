@@ -88,6 +88,15 @@ pub struct SteeringParams {
     pub delay_s: f64,
     /// Split the angle left/right by Ackermann geometry (else both wheels get the same angle).
     pub ackermann: bool,
+    /// Free play (backlash) between the demand and the road wheels, full width [rad]: the
+    /// wheels follow only once the demand has moved half of it past them. Default 0 (none);
+    /// not serialised when 0, so the vehicle parameter hash of older files is unchanged.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub free_play_rad: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Engine and driveline.
