@@ -1,5 +1,6 @@
 //! `results.json` is deterministic: the same suite run twice, and with `--jobs 1` vs `--jobs 2`,
-//! gives byte-identical files once the `timing` section is removed (issue #6 acceptance).
+//! gives byte-identical files once the `timing` section is removed (issue #6 acceptance); so do
+//! seeded disturbances, run whole, in parallel or in shards.
 
 mod suite_common;
 
@@ -98,34 +99,18 @@ fn sharded_and_merged_results_equal_the_whole_run() {
     let root = fresh_dir("shards");
     let whole = root.join("whole");
     assert_eq!(run_suite(&suite, &whole, 1).status.code(), Some(2));
-    let mut shards = Vec::new();
-    for i in 0..2 {
-        let dir = root.join(format!("shard{i}"));
-        let out = suite_common::suite_command(&suite, &dir, 1)
-            .args(["--shard", &format!("{i}/2")])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.code().is_some_and(|c| c == 0 || c == 2),
-            "{out:?}"
-        );
-        let part = read_results(&dir);
+    let shards = run_shards(&suite, &root);
+    for (i, dir) in shards.iter().enumerate() {
+        let part = read_results(dir);
         assert_eq!(part["shard"], format!("{i}/2").as_str());
         assert_eq!(
             part["runs"].as_array().unwrap().len(),
             2,
             "{i}/2 holds 2 of 4"
         );
-        shards.push(dir);
     }
     let merged = root.join("merged");
-    let out = std::process::Command::new(suite_common::BIN)
-        .arg("merge")
-        .args(&shards)
-        .arg("--out")
-        .arg(&merged)
-        .output()
-        .unwrap();
+    let out = merge(&shards, &merged);
     // The tiny suite's failing scenario makes the merge exit 2, like the suite itself.
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     let (_, whole_value) = without_timing(&whole);
@@ -136,4 +121,67 @@ fn sharded_and_merged_results_equal_the_whole_run() {
             == std::fs::read(whole.join("report.md")).unwrap(),
         "merged report.md differs from the whole run's"
     );
+}
+
+/// Seeded noise, a gust, a friction patch, payload, tyres and free play: the same seed gives the
+/// same results with `--jobs 1`, `--jobs 2` and two merged shards, and another seed differs.
+#[test]
+fn disturbed_runs_repeat_across_jobs_and_shards_for_a_seed() {
+    let suite = suite_file("suite_tiny_disturbed.json");
+    let root = fresh_dir("determinism_disturbed");
+    let (jobs1, jobs2) = (root.join("jobs1"), root.join("jobs2"));
+    for (dir, jobs) in [(&jobs1, 1), (&jobs2, 2)] {
+        let out = run_suite(&suite, dir, jobs);
+        assert!(
+            out.status.code().is_some_and(|c| c == 0 || c == 2),
+            "{out:?}"
+        );
+    }
+    let shards = run_shards(&suite, &root);
+    let merged = root.join("merged");
+    let out = merge(&shards, &merged);
+    assert!(
+        out.status.code().is_some_and(|c| c == 0 || c == 2),
+        "{out:?}"
+    );
+    let (head1, value1) = without_timing(&jobs1);
+    let (head2, _) = without_timing(&jobs2);
+    assert!(head1 == head2, "--jobs 2 differs from --jobs 1");
+    assert_eq!(without_timing(&merged).1, value1, "merged shards differ");
+    let rms =
+        |name: &str| suite_common::run(&value1, name).and_then(suite_common::steer_axle_rms_m);
+    let (a, b) = (rms("noise_seed_1"), rms("noise_seed_2"));
+    assert!(
+        a.is_some() && b.is_some() && a != b,
+        "seeds 1 and 2: {a:?} {b:?}"
+    );
+    assert_eq!(value1["runs"].as_array().unwrap().len(), 4);
+}
+
+/// Run `suite` as two shards under `root`; each must run (exit 0 or 2).
+fn run_shards(suite: &Path, root: &Path) -> Vec<std::path::PathBuf> {
+    (0..2)
+        .map(|i| {
+            let dir = root.join(format!("shard{i}"));
+            let out = suite_common::suite_command(suite, &dir, 1)
+                .args(["--shard", &format!("{i}/2")])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.code().is_some_and(|c| c == 0 || c == 2),
+                "{out:?}"
+            );
+            dir
+        })
+        .collect()
+}
+
+fn merge(shards: &[std::path::PathBuf], out: &Path) -> std::process::Output {
+    std::process::Command::new(suite_common::BIN)
+        .arg("merge")
+        .args(shards)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
 }
