@@ -148,3 +148,87 @@ fn rearward_amplification_is_the_ratio_of_peak_lateral_accelerations() {
 fn stats_of_an_empty_series_is_none() {
     assert!(Stats::of(Vec::<f64>::new()).is_none());
 }
+
+#[test]
+fn a_damped_recovery_reports_its_overshoot_and_settling_time() {
+    // e(t) = e^(−t/2)·cos(ωt), ω = π/4: the swing past the path peaks where e' = 0, i.e.
+    // tan(ωt) = −1/(2ω), ωt = π − atan(2/π) (t = 3.28 s, e = −0.164 m); |e| stays below 0.05 m
+    // at the latest once the envelope is (t > 2·ln 20 = 5.99 s).
+    let e = |t: f64| (-t / 2.0).exp() * (std::f64::consts::FRAC_PI_4 * t).cos();
+    let tr = trace(2001, 0.01, |t| TraceSample {
+        time_s: t,
+        cte_tracking_m: e(t),
+        ..Default::default()
+    });
+    let r = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE)
+        .unwrap()
+        .recovery
+        .unwrap();
+    assert_eq!(r.start_cte_m, 1.0);
+    let w = std::f64::consts::FRAC_PI_4;
+    let t_peak = (std::f64::consts::PI - (2.0 / std::f64::consts::PI).atan()) / w;
+    assert!((r.overshoot_m + e(t_peak)).abs() < 1e-4, "{r:?}");
+    assert!((r.overshoot_ratio - r.overshoot_m).abs() < 1e-12);
+    let last_out = (0..2001)
+        .map(|k| k as f64 * 0.01)
+        .filter(|&t| e(t).abs() >= 0.05)
+        .fold(0.0, f64::max);
+    assert!(
+        (r.settle_s.unwrap() - (last_out + 0.01)).abs() < 1e-9,
+        "{r:?}"
+    );
+    assert!(r.settle_s.unwrap() > 4.0 && r.settle_s.unwrap() < 6.0);
+}
+
+#[test]
+fn a_run_that_starts_on_its_path_is_not_a_recovery_and_one_that_never_settles_has_no_settling_time()
+{
+    let on_path = trace(1001, 0.01, |t| TraceSample {
+        time_s: t,
+        cte_tracking_m: 0.01,
+        ..Default::default()
+    });
+    let m = ScenarioMetrics::of(&on_path, &MetricsConfig::default(), &LANE).unwrap();
+    assert!(m.recovery.is_none());
+    assert!(m.time_to_lane_departure_s.is_none());
+    let stuck = trace(1001, 0.01, |t| TraceSample {
+        time_s: t,
+        cte_tracking_m: 0.5,
+        ..Default::default()
+    });
+    let r = ScenarioMetrics::of(&stuck, &MetricsConfig::default(), &LANE)
+        .unwrap()
+        .recovery
+        .unwrap();
+    assert_eq!((r.overshoot_m, r.settle_s), (0.0, None));
+}
+
+#[test]
+fn steer_jerk_is_the_second_difference_of_the_measured_steer() {
+    // δ = 0.01·t²: δ'' = 0.02 rad/s² everywhere.
+    let tr = trace(1001, 0.02, |t| TraceSample {
+        time_s: t,
+        steer_meas_rad: 0.01 * t * t,
+        ..Default::default()
+    });
+    let j = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE)
+        .unwrap()
+        .steer_jerk_radps2
+        .unwrap();
+    assert!(
+        (j.rms - 0.02).abs() < 1e-9 && (j.max_abs - 0.02).abs() < 1e-9,
+        "{j:?}"
+    );
+}
+
+#[test]
+fn time_to_lane_departure_is_the_first_departure() {
+    let tr = trace(2000, 0.01, |t| TraceSample {
+        time_s: t,
+        station_m: 20.0 * t,
+        body_corners: corners_at(if t >= 12.34 { 0.6 } else { 0.0 }),
+        ..Default::default()
+    });
+    let m = ScenarioMetrics::of(&tr, &MetricsConfig::default(), &LANE).unwrap();
+    assert!((m.time_to_lane_departure_s.unwrap() - 12.34).abs() < 0.011);
+}

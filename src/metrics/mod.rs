@@ -119,6 +119,17 @@ pub struct ScenarioMetrics {
     pub lat_accel_tractor_g: Stats,
     pub lat_accel_trailer_g: Option<Stats>,
     pub lat_jerk_tractor_mps3: Stats,
+    /// Second difference of the measured road-wheel angle at the trace rate (rad/s²): what the
+    /// steering motor and the driver's hands feel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steer_jerk_radps2: Option<Stats>,
+    /// Recovery from a start off the path, whole run from t = 0 (when the tracking point starts
+    /// ≥ [`RECOVERY_START_MIN_M`] off it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recovery: Option<Recovery>,
+    /// Time of the first lane departure, s (none when the run stays in its lane).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_to_lane_departure_s: Option<f64>,
     /// Peak trailer / peak tractor lateral acceleration (lane changes).
     pub rearward_amplification: Option<f64>,
     /// Trailer-axle minus steer-axle lateral offset: + when the trailer runs left of the tractor's path.
@@ -133,6 +144,53 @@ pub struct ScenarioMetrics {
     /// Body corners crossing the lane edge, whole run.
     pub lane_departures: Vec<Departure>,
     pub lane: LaneMetrics,
+}
+
+/// Smallest start offset of the tracking point that makes a run a recovery, m.
+pub const RECOVERY_START_MIN_M: f64 = 0.1;
+/// Band the tracking point must stay inside to count as settled, m (the controller issue's
+/// acceptance figure).
+pub const SETTLE_BAND_M: f64 = 0.05;
+
+/// How a run came back from a start off its path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Recovery {
+    /// Tracking-point CTE at t = 0, m.
+    pub start_cte_m: f64,
+    /// Largest CTE on the other side of the path, m (≥ 0).
+    pub overshoot_m: f64,
+    /// `overshoot_m` / |`start_cte_m`|.
+    pub overshoot_ratio: f64,
+    /// Time after which |CTE| stays below [`SETTLE_BAND_M`], s; none if it never does.
+    pub settle_s: Option<f64>,
+}
+
+impl Recovery {
+    fn of(trace: &Trace) -> Option<Self> {
+        let s = &trace.samples;
+        let e0 = s.first()?.cte_tracking_m;
+        if e0.abs() < RECOVERY_START_MIN_M {
+            return None;
+        }
+        let overshoot_m = s
+            .iter()
+            .map(|x| -x.cte_tracking_m * e0.signum())
+            .fold(0.0, f64::max);
+        let settle_s = match s
+            .iter()
+            .rposition(|x| x.cte_tracking_m.abs() >= SETTLE_BAND_M)
+        {
+            Some(i) if i + 1 < s.len() => Some(s[i + 1].time_s),
+            Some(_) => None,
+            None => Some(0.0),
+        };
+        Some(Self {
+            start_cte_m: e0,
+            overshoot_m,
+            overshoot_ratio: overshoot_m / e0.abs(),
+            settle_s,
+        })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -253,6 +311,7 @@ impl ScenarioMetrics {
         }
         let first = win[0];
         let last = win[win.len() - 1];
+        let lane_departures = lane_departures(trace, lanes);
         Some(Self {
             window_s: [first.time_s, last.time_s],
             distance_m: last.station_m - first.station_m,
@@ -268,6 +327,11 @@ impl ScenarioMetrics {
             lat_accel_tractor_g,
             lat_accel_trailer_g,
             lat_jerk_tractor_mps3: diff(|s| s.lat_accel_tractor_mps2)?,
+            steer_jerk_radps2: Stats::of(win.windows(3).map(|w| {
+                (w[2].steer_meas_rad - 2.0 * w[1].steer_meas_rad + w[0].steer_meas_rad) / (dt * dt)
+            })),
+            recovery: Recovery::of(trace),
+            time_to_lane_departure_s: lane_departures.first().map(|d| d.time_s),
             rearward_amplification,
             trailer_offtracking_m: opt_stats(|s| {
                 s.cte_trailer_axle_m.map(|t| s.cte_steer_axle_m - t)
@@ -277,7 +341,7 @@ impl ScenarioMetrics {
             time_per_class_s,
             no_survivor_steps: win.iter().filter(|s| s.controller.no_survivor).count(),
             lut_saturated_steps: win.iter().filter(|s| s.controller.lut_saturated).count(),
-            lane_departures: lane_departures(trace, lanes),
+            lane_departures,
             lane: lane_metrics(trace, lanes),
         })
     }

@@ -122,7 +122,9 @@ pub struct Sweep {
     pub values: Vec<Value>,
     /// Appended to the scenario name; `{}` is replaced by the value (or its label).
     pub name_suffix: String,
-    /// One display label per value (e.g. controller variants); also becomes the run's `label`.
+    /// One display label per value, used in the name suffix. A sweep over `controller` or a
+    /// field inside it also makes the label the run's `label` (the controller variant's name in
+    /// tables); any other sweep leaves the controller's name alone.
     #[serde(default)]
     pub labels: Option<Vec<String>>,
 }
@@ -406,7 +408,9 @@ fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<Value>, String> {
                     "name".into(),
                     Value::String(name + &sweep.name_suffix.replace("{}", &shown)),
                 );
-                if let Some(l) = label {
+                let names_controller =
+                    sweep.field == "controller" || sweep.field.starts_with("controller.");
+                if let (Some(l), true) = (label, names_controller) {
                     o.insert("label".into(), Value::String(l));
                 }
             }
