@@ -38,7 +38,10 @@ pub struct Prepared {
     /// Shared with the other scenarios of a suite on the same road.
     pub road: Arc<Road>,
     pub mesh: Arc<RoadMesh>,
+    /// The vehicle file as the controllers know it.
     pub params: VehicleParams,
+    /// The vehicle the plant simulates: `params` with the scenario's vehicle disturbance.
+    pub plant_params: VehicleParams,
     pub map: Option<Arc<dyn CurvatureToSteer>>,
     pub speed: SpeedSchedule,
     /// Station of the steer axle at t = 0 (the scenario's, moved in so the vehicle stands on
@@ -118,6 +121,7 @@ impl Prepared {
             road: road.road,
             mesh: road.mesh,
             params: setup.params,
+            plant_params: setup.plant_params,
             map: setup.map,
             speed: setup.speed,
             start_station_m: setup.start_station_m,
@@ -136,6 +140,7 @@ pub fn check(scenario: &Scenario, road: &Road, luts: &LutCache) -> Result<(), Si
 /// What a run needs besides its road, read and checked against the road.
 struct Setup {
     params: VehicleParams,
+    plant_params: VehicleParams,
     map: Option<Arc<dyn CurvatureToSteer>>,
     speed: SpeedSchedule,
     start_station_m: f64,
@@ -177,8 +182,8 @@ impl Setup {
         let vehicle_path = scenario.resolve(&scenario.vehicle);
         let mut params = VehicleParams::from_file(&vehicle_path)?;
         scenario.disturbances.apply_to_vehicle(&mut params);
-        // Refuse a payload the vehicle cannot carry before any physics runs.
-        scenario
+        // Refuses a payload the vehicle cannot carry before any physics runs.
+        let plant_params = scenario
             .disturbances
             .plant_vehicle(&params)
             .map_err(|source| SimError::Disturbance {
@@ -205,6 +210,7 @@ impl Setup {
         };
         Ok(Self {
             params,
+            plant_params,
             map,
             speed,
             start_station_m,
@@ -490,15 +496,8 @@ pub fn run_with_progress(
         start.position.y + n.y * scn.initial_offset_m,
     );
     let target0 = prep.speed.target_mps(start_station);
-    let plant_params = scn
-        .disturbances
-        .plant_vehicle(&prep.params)
-        .map_err(|source| SimError::Disturbance {
-            scenario: scn.name.clone(),
-            source,
-        })?;
     let mut plant = Plant::new(
-        &plant_params,
+        &prep.plant_params,
         prep.mesh.colliders()?,
         StartPose {
             x_m: sx,
