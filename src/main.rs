@@ -85,9 +85,13 @@ enum Command {
         /// Print the checks as JSON instead of a table.
         #[arg(long)]
         json: bool,
-        /// Directory holding tractor_4x2.json and tractor_semitrailer.json (default: the data
-        /// directory's vehicles/).
-        #[arg(long)]
+        /// A vehicle file to check (repeatable). Without it, every vehicle file of
+        /// --vehicles-dir is checked.
+        #[arg(long = "vehicle")]
+        vehicles: Vec<PathBuf>,
+        /// Directory whose vehicle files (`*.json` but `*.lut.json`) are checked when no
+        /// --vehicle is given (default: the data directory's vehicles/).
+        #[arg(long, conflicts_with = "vehicles")]
         vehicles_dir: Option<PathBuf>,
     },
     /// Performance table: closed-loop real-time factors (recording off/on), controller step
@@ -273,16 +277,26 @@ fn main() -> Result<ExitCode> {
             };
             Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
         }
-        Command::Validate { json, vehicles_dir } => {
-            let vehicles_dir = match vehicles_dir {
-                Some(dir) => dir,
-                None => truckbench::data::root()?.join("vehicles"),
+        Command::Validate {
+            json,
+            vehicles,
+            vehicles_dir,
+        } => {
+            use truckbench::vehicle::validate;
+            let files = if vehicles.is_empty() {
+                let dir = match vehicles_dir {
+                    Some(dir) => dir,
+                    None => truckbench::data::root()?.join("vehicles"),
+                };
+                validate::vehicle_files(&dir)?
+            } else {
+                vehicles
             };
-            let checks = truckbench::vehicle::validate::run_all(&vehicles_dir)?;
+            let checks = validate::run_all(&files)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&checks)?);
             } else {
-                print!("{}", truckbench::vehicle::validate::format_table(&checks));
+                print!("{}", validate::format_table(&checks));
             }
             let failed = checks.iter().filter(|c| !c.pass).count();
             if failed > 0 {

@@ -1,8 +1,8 @@
-//! Physical constants and unit conversions: one value each, used by every module but `control/`
-//! (whose owners keep standard gravity there for now).
+//! Physical constants and unit conversions: one value each, used by every module.
 
 /// Gravitational acceleration, m/s²: the plant's gravity, tyre loads, the validation closed forms,
-/// the LUT friction envelope and every figure "in g" (metrics, plots). 9.81 rather than standard
+/// the LUT friction envelope, the controllers' lateral-acceleration limits, the speed
+/// controller's grade feed-forward and every figure "in g" (metrics, plots). 9.81 rather than standard
 /// gravity (9.80665): the plant, its validation and the shipped results were made with it;
 /// standard gravity would move them by about 0.03 %.
 pub const G_MPS2: f64 = 9.81;

@@ -29,7 +29,12 @@ fn scanned_files() -> Vec<PathBuf> {
     for dir in ["src", "tests", DESIGN_DIR] {
         collect(&root.join(dir), &mut files);
     }
-    for file in ["README.md", "ARCHITECTURE.md", "vehicles/README.md"] {
+    for file in [
+        "README.md",
+        "ARCHITECTURE.md",
+        "CONTRIBUTING.md",
+        "vehicles/README.md",
+    ] {
         files.push(root.join(file));
     }
     files

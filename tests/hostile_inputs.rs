@@ -932,6 +932,12 @@ fn cli_cases(c: &mut Cases) {
         &["no_vehicles"],
     );
     c.add(
+        "cli_validate_missing_vehicle_file",
+        &["validate", "--vehicle", "{dir}/nope.json"],
+        1,
+        &["nope.json"],
+    );
+    c.add(
         "cli_lut_build_missing_vehicle",
         &["lut", "build", "--vehicle", "{dir}/nope.json"],
         1,

@@ -92,3 +92,29 @@ fn unknown_field_is_a_parse_error_with_line_and_column() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn validate_finds_every_vehicle_file_of_a_directory_but_the_tables() {
+    let dir = std::env::temp_dir().join(format!("tb_vehicle_files_{}", std::process::id()));
+    fs::create_dir_all(&dir).unwrap();
+    for name in ["b_new_truck.json", "a.json", "a.lut.json", "README.md"] {
+        fs::write(dir.join(name), "{}").unwrap();
+    }
+    let files = truckbench::vehicle::validate::vehicle_files(&dir).unwrap();
+    let names: Vec<_> = files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["a.json", "b_new_truck.json"]);
+
+    let empty = dir.join("empty");
+    fs::create_dir_all(&empty).unwrap();
+    let err = truckbench::vehicle::validate::vehicle_files(&empty)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("empty") && err.contains("no vehicle files"),
+        "{err}"
+    );
+    fs::remove_dir_all(&dir).unwrap();
+}

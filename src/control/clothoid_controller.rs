@@ -14,6 +14,7 @@ use super::{
     UndersteerMap, invalid, non_negative, path_pose, positive, solve_r1, to_local,
 };
 use crate::road::wrap_angle;
+use crate::units::G_MPS2;
 
 /// Where the plan's start curvature κ0 comes from (docs/design/controller.md §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -190,8 +191,8 @@ impl Default for ClothoidLimits {
     fn default() -> Self {
         Self {
             jerk_max_mps3: 5.0,
-            lat_accel_max_mps2: 0.5 * 9.80665,
-            correction_lat_accel_mps2: 0.3 * 9.80665,
+            lat_accel_max_mps2: 0.5 * G_MPS2,
+            correction_lat_accel_mps2: 0.3 * G_MPS2,
         }
     }
 }

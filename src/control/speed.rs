@@ -9,8 +9,9 @@ use super::{ControlError, invalid, non_negative, positive};
 use crate::road::Road;
 use crate::vehicle::params::PowertrainParams;
 
-const G_MPS2: f64 = 9.80665;
-const KMH_TO_MPS: f64 = 1.0 / 3.6;
+use crate::units::{G_MPS2, KMH_PER_MPS};
+
+const KMH_TO_MPS: f64 = 1.0 / KMH_PER_MPS;
 
 /// Speed cap from path curvature: v ≤ √(a_y,max/|κ|) over a preview distance ahead, reached
 /// with a bounded deceleration so the vehicle slows before hairpins.

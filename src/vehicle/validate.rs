@@ -1,7 +1,7 @@
 //! `truckbench validate`: plant manoeuvres against closed forms
 //! (docs/design/vehicle-physics.md §9). The same functions back the tests in `tests/vehicle_*.rs`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector2, Vector3};
 use rapier3d_f64::prelude::*;
@@ -753,24 +753,56 @@ pub fn divergence_check(params: &VehicleParams) -> Result<Vec<Check>, VehicleErr
     Ok(vec![c])
 }
 
-/// All checks for the vehicle files in `vehicles_dir` (tractor_4x2.json, tractor_semitrailer.json).
-pub fn run_all(vehicles_dir: &Path) -> Result<Vec<Check>, VehicleError> {
+/// The vehicle files of a directory: every `*.json` but the curvature-to-steer tables
+/// (`*.lut.json`), sorted, so a vehicle added there is validated with the shipped ones.
+pub fn vehicle_files(vehicles_dir: &Path) -> Result<Vec<PathBuf>, VehicleError> {
+    let io = |source| VehicleError::Io {
+        path: vehicles_dir.to_path_buf(),
+        source,
+    };
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(vehicles_dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if path.is_file() && name.ends_with(".json") && !name.ends_with(".lut.json") {
+            files.push(path);
+        }
+    }
+    if files.is_empty() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            "no vehicle files (*.json other than *.lut.json) in this directory",
+        )));
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// Every check for each vehicle file, whatever the vehicle: the trailer checks (off-tracking)
+/// report nothing for a vehicle without a trailer. Files are read and checked before any
+/// manoeuvre runs, so a bad file fails at once.
+pub fn run_all(files: &[PathBuf]) -> Result<Vec<Check>, VehicleError> {
     use rayon::prelude::*;
-    let tractor = VehicleParams::from_file(&vehicles_dir.join("tractor_4x2.json"))?;
-    let combo = VehicleParams::from_file(&vehicles_dir.join("tractor_semitrailer.json"))?;
+    let vehicles = files
+        .iter()
+        .map(|f| VehicleParams::from_file(f))
+        .collect::<Result<Vec<_>, _>>()?;
     type Job<'a> = Box<dyn Fn() -> Result<Vec<Check>, VehicleError> + Send + Sync + 'a>;
-    let jobs: Vec<Job> = vec![
-        Box::new(|| static_load_checks(&tractor)),
-        Box::new(|| static_load_checks(&combo)),
-        Box::new(|| steady_circle_checks(&tractor)),
-        Box::new(|| steady_circle_checks(&combo)),
-        Box::new(|| offtracking_checks(&combo)),
-        Box::new(|| straight_run_checks(&combo, 600.0)),
-        Box::new(|| coast_checks(&combo)),
-        Box::new(|| grade_checks(&combo)),
-        Box::new(|| invariance_checks(&combo)),
-        Box::new(|| divergence_check(&combo)),
-    ];
+    let jobs: Vec<Job> = vehicles
+        .iter()
+        .flat_map(|v| -> [Job; 8] {
+            [
+                Box::new(move || static_load_checks(v)),
+                Box::new(move || steady_circle_checks(v)),
+                Box::new(move || offtracking_checks(v)),
+                Box::new(move || straight_run_checks(v, 600.0)),
+                Box::new(move || coast_checks(v)),
+                Box::new(move || grade_checks(v)),
+                Box::new(move || invariance_checks(v)),
+                Box::new(move || divergence_check(v)),
+            ]
+        })
+        .collect();
     let results: Vec<Result<Vec<Check>, VehicleError>> = jobs.par_iter().map(|j| j()).collect();
     let mut out = Vec::new();
     for r in results {
