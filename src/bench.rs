@@ -141,6 +141,7 @@ fn scenario(
         base_dir: crate::data::root()
             .map_err(sim::SimError::from)?
             .to_path_buf(),
+        sweep_point: None,
     })
 }
 

@@ -236,6 +236,7 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
         failures: out.failures.clone(),
         metrics: out.metrics.clone(),
         events: out.trace.events.clone(),
+        sweep: s.sweep_point.clone(),
     }
 }
 
@@ -809,6 +810,7 @@ pub fn single_run_suite(
         seed: 0,
         // Paths given on the command line are relative to the working directory.
         base_dir: PathBuf::new(),
+        sweep_point: None,
     };
     Ok(Suite {
         name: "run".into(),

@@ -354,7 +354,14 @@ mod suite_figures {
         runs.into_iter().find(|r| r.metrics.is_some()).unwrap()
     }
 
-    fn run(name: &str, road: &str, veh: &str, tags: &[&str], tp_m: f64, rms: f64) -> RunResult {
+    pub(super) fn run(
+        name: &str,
+        road: &str,
+        veh: &str,
+        tags: &[&str],
+        tp_m: f64,
+        rms: f64,
+    ) -> RunResult {
         let provenance = truckbench::road::shipped(road).unwrap().provenance;
         let attribution = provenance.attribution();
         let mut r = template();
@@ -388,7 +395,7 @@ mod suite_figures {
         }
     }
 
-    fn failed(mut r: RunResult) -> RunResult {
+    pub(super) fn failed(mut r: RunResult) -> RunResult {
         r.status = Status::Failed;
         r.failures = vec!["t = 3.00 s, s = 60.0 m: steer_axle left its lane (CTE +1.90 m)".into()];
         r
@@ -396,7 +403,7 @@ mod suite_figures {
 
     /// A paper-like suite: I-84 and I-5 paper runs, a figure-eight study (passed) and a lane
     /// change study (all failed), and three controllers on I-84, one of them failed.
-    fn suite() -> SuiteResults {
+    pub(super) fn suite() -> SuiteResults {
         let mut runs = vec![
             run("i84_B", "i84_cabbage_hill_wb", "B", &["paper"], 0.0, 0.04),
             run("i84_A", "i84_cabbage_hill_wb", "A", &["paper"], 0.0, 0.05),
@@ -611,5 +618,157 @@ mod suite_figures {
         let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
         assert!(md.contains("## Published vs simulated"));
         assert!(md.contains("Figure could not be written"), "{md}");
+    }
+}
+
+// ---- Robustness envelopes: one plot per disturbance kind, against the sweep value. ----
+
+mod envelopes {
+    use truckbench::report::results::Status;
+    use truckbench::report::robustness::envelopes;
+    use truckbench::sim::SweepPoint;
+
+    use super::suite_figures::{failed, run, suite};
+    use super::{assert_plot, out_dir};
+
+    fn disturbed(
+        kind: &str,
+        field: &str,
+        index: usize,
+        value: serde_json::Value,
+        margin_m: f64,
+    ) -> truckbench::report::results::RunResult {
+        let mut r = run(
+            &format!("{kind}_{index}"),
+            "i84_cabbage_hill_wb",
+            "B",
+            &["robustness", &format!("kind:{kind}")],
+            0.0,
+            0.05,
+        );
+        let lane = &mut r.metrics.as_mut().unwrap().lane;
+        for (i, u) in lane.units.values_mut().enumerate() {
+            // The trailer comes 0.1 m nearer the edge than the tractor: the worst corner counts.
+            u.min_margin_m = margin_m + 0.1 * i as f64;
+        }
+        r.sweep = Some(SweepPoint {
+            field: field.into(),
+            index,
+            value,
+            label: None,
+        });
+        if margin_m < 0.0 { failed(r) } else { r }
+    }
+
+    #[test]
+    fn envelopes_plot_the_worst_corner_against_the_sweep_value_failed_runs_included() {
+        let mut res = suite();
+        res.report.robustness = true;
+        let latency = "disturbances.sensing.latency_s";
+        for (i, (lat, margin)) in [(0.1, 0.4), (0.2, 0.1), (0.3, -0.2)]
+            .into_iter()
+            .enumerate()
+        {
+            res.runs.push(disturbed(
+                "latency",
+                latency,
+                i,
+                serde_json::json!(lat),
+                margin,
+            ));
+        }
+        let zones = "disturbances.friction_zones";
+        for (i, margin) in [0.3, 0.2].into_iter().enumerate() {
+            let value = serde_json::json!([{"mu": 0.5 - 0.3 * i as f64}]);
+            res.runs
+                .push(disturbed("friction", zones, i, value, margin));
+        }
+        // A robustness run without a sweep value has no level: not on any envelope.
+        let mut lone = disturbed("latency", latency, 9, serde_json::json!(1.0), 0.0);
+        lone.sweep = None;
+        res.runs.push(lone);
+
+        let env = envelopes(&res);
+        let kinds: Vec<&str> = env.iter().map(|e| e.kind.as_str()).collect();
+        assert_eq!(kinds, ["friction", "latency"]);
+        let lat = &env[1];
+        assert_eq!(lat.x_desc, latency);
+        assert!(lat.categories.is_empty());
+        assert_eq!(lat.series.len(), 1);
+        let mut pts = lat.series[0].points.clone();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Worst corner: the smaller margin, as distance beyond the edge.
+        let expected = [(0.1, -0.4), (0.2, -0.1), (0.3, 0.2)];
+        for ((x, y), (ex, ey)) in pts.iter().zip(expected) {
+            assert!((x - ex).abs() < 1e-12 && (y - ey).abs() < 1e-12, "{pts:?}");
+        }
+        assert_eq!(pts.len(), 3, "the run without a sweep value is left out");
+        let fric = &env[0];
+        assert_eq!(fric.categories.len(), 2, "{:?}", fric.categories);
+        let xs: Vec<f64> = fric.series[0].points.iter().map(|p| p.0).collect();
+        assert_eq!(xs, [1.0, 2.0]);
+        assert!(res.runs.iter().any(|r| r.status == Status::Failed));
+
+        let dir = out_dir("robustness_envelopes");
+        res.write(&dir).unwrap();
+        let errors = truckbench::report::write_report(&res, &dir).unwrap();
+        assert!(errors.is_empty(), "{errors:?}");
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        for kind in ["latency", "friction"] {
+            let png = format!("plots/robustness_{kind}.png");
+            assert_plot(&dir.join(&png), 1400, 900);
+            assert!(
+                md.contains(&format!("]({png})")),
+                "report.md does not link {png}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_swept_scenario_knows_its_sweep_point_and_its_config_as_run_does_not() {
+        let text = r#"{
+            "name": "sw",
+            "defaults": { "road": "straight", "vehicle": "vehicles/tractor_4x2.json",
+                          "controller": { "type": "clothoid" },
+                          "speed": { "type": "constant", "kmh": 60 },
+                          "disturbances": { "sensing": {} } },
+            "scenarios": [
+                { "name": "lat", "sweep": { "field": "disturbances.sensing.latency_s",
+                  "values": [0.1, 0.2], "labels": ["short", "long"], "name_suffix": "_{}" } },
+                { "name": "plain" }
+            ]
+        }"#;
+        let suite = truckbench::sim::Suite::parse(
+            text,
+            std::path::Path::new("sw.json"),
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let points: Vec<_> = suite
+            .scenarios
+            .iter()
+            .map(|s| s.sweep_point.clone())
+            .collect();
+        assert_eq!(
+            points,
+            [
+                Some(SweepPoint {
+                    field: "disturbances.sensing.latency_s".into(),
+                    index: 0,
+                    value: serde_json::json!(0.1),
+                    label: Some("short".into()),
+                }),
+                Some(SweepPoint {
+                    field: "disturbances.sensing.latency_s".into(),
+                    index: 1,
+                    value: serde_json::json!(0.2),
+                    label: Some("long".into()),
+                }),
+                None,
+            ]
+        );
+        // The configuration as run (hashed, written to results) is unchanged by the sweep point.
+        let config = serde_json::to_value(&suite.scenarios[1]).unwrap();
+        assert!(config.get("sweep_point").is_none(), "{config}");
     }
 }

@@ -1,10 +1,11 @@
 //! Suite-level figures, built from `results.json` alone so merged shards plot exactly like one
-//! run: published vs simulated RMS CTE, the tracking-point study (paper Fig. 7) and the
-//! per-controller bars, each written to `<out>/plots/` when the suite's report asks for it.
+//! run: published vs simulated RMS CTE, the tracking-point study (paper Fig. 7), the
+//! per-controller bars and the robustness envelopes, each written to `<out>/plots/` when the suite's report asks for it.
 //!
 //! Failed runs are left out of the figures (drawn as "n/a" in bar charts): a run that left its
 //! lane or diverged has errors of metres that would flatten every other bar; its numbers stay
-//! in the tables, marked failed.
+//! in the tables, marked failed. The envelopes are the exception: where runs start to fail is
+//! what they show.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,11 +21,16 @@ pub const PUBLISHED_PNG: &str = "published_vs_simulated.png";
 pub const STUDY_PNG: &str = "tracking_point_study.png";
 pub const CONTROLLERS_PNG: &str = "controller_comparison.png";
 
+/// File of the robustness envelope of one disturbance kind.
+pub fn envelope_png(kind: &str) -> String {
+    format!("robustness_{kind}.png")
+}
+
 /// What happened to one suite figure, for report.md.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Figure {
     /// Written to `plots/<file>`.
-    Written(&'static str),
+    Written(String),
     /// Not drawn, and why (e.g. every run it would show failed).
     Skipped(String),
     /// Drawing failed; the error is returned to the caller as well.
@@ -37,6 +43,9 @@ pub struct SuiteFigures {
     pub published: Option<Figure>,
     pub study: Option<Figure>,
     pub controllers: Option<Figure>,
+    /// One robustness envelope per disturbance kind, (kind, figure), when the report asks for
+    /// the robustness section.
+    pub envelopes: Vec<(String, Figure)>,
     /// Per-run plots found under `plots/`, (run name, file names), in run order.
     pub runs: Vec<(String, Vec<String>)>,
 }
@@ -101,7 +110,16 @@ pub fn write_suite_figures(
 ) -> (SuiteFigures, Vec<ReportError>) {
     let rep = &res.report;
     let runs = run_plots_on_disk(res, dir);
-    if !(rep.published_comparison || rep.tracking_point_study || rep.controller_comparison) {
+    let envelopes = if rep.robustness {
+        super::robustness::envelopes(res)
+    } else {
+        Vec::new()
+    };
+    if !(rep.published_comparison
+        || rep.tracking_point_study
+        || rep.controller_comparison
+        || !envelopes.is_empty())
+    {
         let figures = SuiteFigures {
             runs,
             ..Default::default()
@@ -119,14 +137,18 @@ pub fn write_suite_figures(
             published: rep.published_comparison.then(|| failed.clone()),
             study: rep.tracking_point_study.then(|| failed.clone()),
             controllers: rep.controller_comparison.then(|| failed.clone()),
+            envelopes: envelopes
+                .iter()
+                .map(|e| (e.kind.clone(), failed.clone()))
+                .collect(),
             runs,
         };
         return (figures, vec![e]);
     }
     let mut errors = Vec::new();
-    let mut draw = |file: &'static str, what: Result<(), ReportError>| -> Figure {
+    let mut draw = |file: &str, what: Result<(), ReportError>| -> Figure {
         match what {
-            Ok(()) => Figure::Written(file),
+            Ok(()) => Figure::Written(file.to_string()),
             Err(ReportError::NothingToPlot { what, .. }) => Figure::Skipped(what),
             Err(e) => {
                 let text = e.to_string();
@@ -150,6 +172,18 @@ pub fn write_suite_figures(
     }
     if rep.controller_comparison {
         figures.controllers = Some(draw(CONTROLLERS_PNG, controllers_figure(res, &plots)));
+    }
+    for env in &envelopes {
+        let file = envelope_png(&env.kind);
+        let footer = provenance_footer(
+            res.runs
+                .iter()
+                .filter(|r| super::robustness::kind(r) == Some(env.kind.as_str())),
+        );
+        let drawn = super::plots::plot_envelope(env, &plots.join(&file), &footer);
+        figures
+            .envelopes
+            .push((env.kind.clone(), draw(&file, drawn)));
     }
     (figures, errors)
 }

@@ -288,6 +288,7 @@ pub fn render(
             &mut md,
             figures.published.as_ref(),
             "Published vs simulated RMS CTE",
+            FAILED_LEFT_OUT,
         )
         .map_err(w)?;
     }
@@ -297,15 +298,22 @@ pub fn render(
             &mut md,
             figures.controllers.as_ref(),
             "RMS CTE per controller",
+            FAILED_LEFT_OUT,
         )
         .map_err(w)?;
     }
     if res.report.tracking_point_study {
         study_section(&mut md, res).map_err(w)?;
-        figure_link(&mut md, figures.study.as_ref(), "Tracking-point study").map_err(w)?;
+        figure_link(
+            &mut md,
+            figures.study.as_ref(),
+            "Tracking-point study",
+            FAILED_LEFT_OUT,
+        )
+        .map_err(w)?;
     }
     if res.report.robustness {
-        super::robustness::section(&mut md, res).map_err(w)?;
+        super::robustness::section(&mut md, res, &figures.envelopes).map_err(w)?;
     }
     metrics_section(&mut md, res).map_err(w)?;
     run_plots_section(&mut md, &figures.runs).map_err(w)?;
@@ -321,13 +329,22 @@ fn link_target(file: &str) -> String {
         .replace(')', "%29")
 }
 
-/// The image link of a suite figure, or why there is none.
-fn figure_link(md: &mut String, figure: Option<&Figure>, alt: &str) -> std::fmt::Result {
+/// What the published, controller and study figures leave out.
+const FAILED_LEFT_OUT: &str =
+    "Failed runs are left out of the figure (n/a in bars); their numbers are in the table.";
+
+/// The image link of a suite figure and a note under it, or why there is none.
+pub(crate) fn figure_link(
+    md: &mut String,
+    figure: Option<&Figure>,
+    alt: &str,
+    note: &str,
+) -> std::fmt::Result {
     match figure {
         None => Ok(()),
         Some(Figure::Written(file)) => writeln!(
             md,
-            "![{alt}]({PLOTS_DIR}/{})\n\nFailed runs are left out of the figure (n/a in bars); their numbers are in the table.\n",
+            "![{alt}]({PLOTS_DIR}/{})\n\n{note}\n",
             link_target(file)
         ),
         Some(Figure::Skipped(why)) => writeln!(md, "*Figure not drawn: {why}.*\n"),

@@ -4,7 +4,7 @@ pub mod figures;
 pub mod markdown;
 pub mod plots;
 pub mod results;
-mod robustness;
+pub mod robustness;
 
 use std::path::{Path, PathBuf};
 

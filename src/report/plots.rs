@@ -88,6 +88,28 @@ pub struct StudySeries {
     pub points: Vec<StudyPoint>,
 }
 
+/// One line of a robustness envelope: the worst body corner's signed distance beyond the lane
+/// edge (+ beyond, − inside) at each disturbance level, for one road, vehicle and controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvelopeSeries {
+    pub label: String,
+    /// (level, beyond edge m); the level is the sweep value, or its position among
+    /// [`Envelope::categories`].
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A robustness envelope of one disturbance kind.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    pub kind: String,
+    /// The swept field, for the x axis.
+    pub x_desc: String,
+    /// Names of non-numeric levels (e.g. friction zone sets), drawn at x = 1, 2, …; empty when
+    /// the levels are numbers.
+    pub categories: Vec<String>,
+    pub series: Vec<EnvelopeSeries>,
+}
+
 /// A group of bars sharing an x position, e.g. one (road, vehicle, point) with one bar per controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BarGroup {
@@ -189,6 +211,57 @@ pub fn plot_tracking_point_study(
             draw_panel(panel, &panel_spec, &lines, &[], &[])?;
         }
         Ok(())
+    })
+}
+
+/// Robustness envelope: how far beyond the lane edge the worst body corner came against the
+/// disturbance level, one line per road/vehicle/controller, the lane edge drawn at 0.
+pub fn plot_envelope(env: &Envelope, path: &Path, footer: &str) -> Result<(), ReportError> {
+    let xs = finite_range(env.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let Some(xs) = xs else {
+        return Err(ReportError::NothingToPlot {
+            path: path.to_path_buf(),
+            what: format!("the {} envelope has no finite points", env.kind),
+        });
+    };
+    let lines: Vec<Line> = env
+        .series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mut pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Line::solid(&s.label, PALETTE[i % PALETTE.len()], pts).with_markers()
+        })
+        .collect();
+    let marks: Vec<VMark> = env
+        .categories
+        .iter()
+        .enumerate()
+        .map(|(i, c)| VMark {
+            x: (i + 1) as f64,
+            colour: RGBColor(90, 90, 90),
+            label: Some(c.clone()),
+        })
+        .collect();
+    let title = format!(
+        "Robustness envelope: {} (worst body corner vs lane edge)",
+        env.kind
+    );
+    let spec = Panel {
+        title: &title,
+        x_desc: &env.x_desc,
+        y_desc: "beyond the lane edge (m; < 0 inside)",
+        x_range: padded(xs, 0.08),
+        y_range: y_range_of(&lines, &[0.0]),
+    };
+    render(path, (FIG_W, FIG_H), footer, |area| {
+        draw_panel(area, &spec, &lines, &[(0.0, "lane edge")], &marks)
     })
 }
 

@@ -57,6 +57,10 @@ pub struct RunResult {
     /// `None` when the run ended before its settling window did.
     pub metrics: Option<ScenarioMetrics>,
     pub events: Vec<Event>,
+    /// The sweep value the run was expanded with (the robustness envelopes plot against it);
+    /// absent when the scenario was not swept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<crate::sim::SweepPoint>,
 }
 
 /// Wall-clock data: varies run to run, so it is kept apart.

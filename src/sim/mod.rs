@@ -16,8 +16,8 @@ pub use run::{
     CONTROL_DT_S, Prepared, RunOutput, body_boxes, check, road_file, run, run_with_progress,
 };
 pub use scenario::{
-    DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, resolve_path,
-    suites_dir,
+    DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, SweepPoint, check_file_name,
+    resolve_path, suites_dir,
 };
 pub use trace::{BodyBoxes, Box3, CornerOnPath, Event, EventKind, Pose, Trace, TraceSample};
 

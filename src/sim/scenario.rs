@@ -97,6 +97,24 @@ pub struct Scenario {
     /// the configuration as run, so results do not depend on where the files sit.
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// The sweep value this scenario was expanded with, so reports can plot a quantity against
+    /// it (the robustness envelopes). Set by suite expansion; like `base_dir`, not part of the
+    /// configuration as run (the value itself is already in the field it set).
+    #[serde(skip)]
+    pub sweep_point: Option<SweepPoint>,
+}
+
+/// One value of a [`Sweep`]: the dotted field it set and the value (its label when the sweep
+/// gives labels for display).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepPoint {
+    pub field: String,
+    /// Position of the value in the sweep's list, from 0.
+    pub index: usize,
+    pub value: Value,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 impl Scenario {
@@ -142,7 +160,8 @@ pub struct ReportSpec {
     /// Per-controller comparison table and bars (runs tagged `controllers`).
     #[serde(default)]
     pub controller_comparison: bool,
-    /// Robustness pass-rate and worst-case tables (runs tagged `robustness` and `kind:<kind>`).
+    /// Robustness pass-rate and worst-case tables, and one envelope plot per disturbance kind
+    /// against its sweep value (runs tagged `robustness` and `kind:<kind>`).
     #[serde(default)]
     pub robustness: bool,
     /// Per-run plots (path, speed, lateral acceleration, CTE).
@@ -257,12 +276,12 @@ impl Suite {
                 None => None,
             };
             let variants = match sweep {
-                None => vec![merged],
+                None => vec![(merged, None)],
                 Some(sw) => expand(&merged, &sw).map_err(|e| {
                     SimError::Config(format!("{}: scenario {i}: {e}", origin.display()))
                 })?,
             };
-            for v in variants {
+            for (v, sweep_point) in variants {
                 let label = v
                     .get("name")
                     .and_then(Value::as_str)
@@ -275,6 +294,7 @@ impl Suite {
                     ))
                 })?;
                 scn.base_dir = base_dir.to_path_buf();
+                scn.sweep_point = sweep_point;
                 scenarios.push(scn);
             }
         }
@@ -357,7 +377,8 @@ fn merge(base: &mut Value, over: Value) {
     }
 }
 
-fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<Value>, String> {
+/// The scenarios of a sweep, each with the point it was expanded at.
+fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<(Value, Option<SweepPoint>)>, String> {
     if sweep.values.is_empty() {
         return Err(format!("sweep over '{}' has no values", sweep.field));
     }
@@ -410,11 +431,17 @@ fn expand(base: &Value, sweep: &Sweep) -> Result<Vec<Value>, String> {
                 );
                 let names_controller =
                     sweep.field == "controller" || sweep.field.starts_with("controller.");
-                if let (Some(l), true) = (label, names_controller) {
-                    o.insert("label".into(), Value::String(l));
+                if let (Some(l), true) = (&label, names_controller) {
+                    o.insert("label".into(), Value::String(l.clone()));
                 }
             }
-            Ok(v)
+            let point = SweepPoint {
+                field: sweep.field.clone(),
+                index: i,
+                value: val.clone(),
+                label,
+            };
+            Ok((v, Some(point)))
         })
         .collect()
 }
