@@ -51,7 +51,10 @@ enum Command {
         /// Vehicle file, e.g. vehicles/tractor_semitrailer.json.
         #[arg(long)]
         vehicle: String,
-        /// Controller type (clothoid, pure_pursuit, adaptive_pure_pursuit, stanley) or a JSON file.
+        /// Controller type (clothoid, pure_pursuit, adaptive_pure_pursuit, stanley), a JSON
+        /// file, or `exec:"python3 my_ctrl.py"`: an external process with the protocol's
+        /// defaults (words split shell style: quotes and backslashes, no variables), see
+        /// docs/external-controller.md.
         #[arg(long, default_value = "clothoid")]
         controller: String,
         /// Target speed: a constant in km/h, or a CSV of station_m,speed_kmh.

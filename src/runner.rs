@@ -710,7 +710,11 @@ pub fn single_run_suite(
     speed: &str,
     lut: Option<&str>,
 ) -> Result<Suite, RunnerError> {
-    let controller_cfg = if Path::new(controller).is_file() {
+    let controller_cfg = if let Some(line) = controller.strip_prefix("exec:") {
+        let command = crate::control::split_command_line(line)
+            .map_err(|e| SimError::Config(format!("--controller '{controller}': {e}")))?;
+        ControllerConfig::External(crate::control::ExternalConfig::for_command(command))
+    } else if Path::new(controller).is_file() {
         let text = std::fs::read_to_string(controller).map_err(|e| SimError::Io {
             path: controller.into(),
             source: e,
@@ -786,6 +790,14 @@ pub fn single_run_suite(
         _ => "no curvature map".into(),
     };
     let label = format!("{} ({map})", controller_cfg.kind());
+    // Paths in a controller file resolve against its directory; `exec:` against the working
+    // directory.
+    let mut controller_cfg = controller_cfg;
+    let controller_dir = match Path::new(controller).is_file() {
+        true => Path::new(controller).parent().map(Path::to_path_buf),
+        false => None,
+    };
+    controller_cfg.bind(&name, &controller_dir.unwrap_or_default());
     let scenario = Scenario {
         name,
         road: road.into(),

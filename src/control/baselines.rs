@@ -148,16 +148,7 @@ impl Core {
     }
 
     fn locate(&mut self, obs: &Observation, heading_rad: f64) -> Result<Projection, ControlError> {
-        if !(obs.position.x.is_finite()
-            && obs.position.y.is_finite()
-            && heading_rad.is_finite()
-            && obs.speed_mps.is_finite())
-        {
-            return Err(ControlError::BadObservation {
-                time_s: obs.time_s,
-                message: "non-finite pose or speed".into(),
-            });
-        }
+        obs.check_pose(heading_rad)?;
         let pr = self.localiser.locate(obs.road, obs.position, heading_rad);
         self.internals.cte_m = Some(-pr.lateral_m);
         Ok(pr)

@@ -623,16 +623,7 @@ impl ClothoidController {
 
 impl LateralController for ClothoidController {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
-        if !(obs.position.x.is_finite()
-            && obs.position.y.is_finite()
-            && obs.heading_rad.is_finite()
-            && obs.speed_mps.is_finite())
-        {
-            return Err(ControlError::BadObservation {
-                time_s: obs.time_s,
-                message: "non-finite pose or speed".into(),
-            });
-        }
+        obs.check_pose(obs.heading_rad)?;
         let predicted = self.predicted(obs);
         let obs = &predicted;
         let v = obs.speed_mps;

@@ -7,6 +7,7 @@ mod baselines;
 mod classify;
 mod clothoid;
 mod clothoid_controller;
+mod external;
 mod frechet;
 mod internals;
 mod lead;
@@ -34,6 +35,9 @@ pub use clothoid_controller::{
     CandidateConfig, ClothoidConfig, ClothoidController, ClothoidLimits, FallbackLookahead,
     FrechetConfig, Kappa0Source, LeadConfig, RankingWeights, TangentialCheckConfig,
 };
+pub use external::{
+    ExternalConfig, ExternalContext, ExternalController, PROTOCOL_VERSION, split_command_line,
+};
 pub use frechet::{DiscreteFrechet, discrete_frechet};
 pub use internals::{ControllerInternals, RejectReason, Rejection, SegmentClass};
 pub use lead::LeadFilter;
@@ -52,6 +56,9 @@ pub enum ControlError {
     SpeedProfile(String),
     #[error("observation at t = {time_s} s: {message}")]
     BadObservation { time_s: f64, message: String },
+    /// An external controller process failed: did not start, exited, hung or replied badly.
+    #[error("external controller: {0}")]
+    External(String),
 }
 
 pub(crate) fn invalid(field: &str, message: impl Into<String>) -> ControlError {
@@ -176,6 +183,25 @@ pub struct Observation<'a> {
     pub articulation_rad: f64,
     /// The reference path.
     pub road: &'a Road,
+}
+
+impl Observation<'_> {
+    /// Refuse a non-finite pose or speed (a diverging plant or a broken sensor model) before a
+    /// controller localises with it; `heading_rad` is the heading the controller uses.
+    pub(crate) fn check_pose(&self, heading_rad: f64) -> Result<(), ControlError> {
+        if self.position.x.is_finite()
+            && self.position.y.is_finite()
+            && heading_rad.is_finite()
+            && self.speed_mps.is_finite()
+        {
+            Ok(())
+        } else {
+            Err(ControlError::BadObservation {
+                time_s: self.time_s,
+                message: "non-finite pose or speed".into(),
+            })
+        }
+    }
 }
 
 /// A lateral controller: observation in, road-wheel steer command out.
@@ -321,6 +347,8 @@ pub enum ControllerConfig {
     PurePursuit(PurePursuitConfig),
     AdaptivePurePursuit(AdaptivePurePursuitConfig),
     Stanley(StanleyConfig),
+    /// A controller in another process (docs/external-controller.md).
+    External(ExternalConfig),
 }
 
 impl ControllerConfig {
@@ -341,6 +369,7 @@ impl ControllerConfig {
             Self::PurePursuit(c) => c.validate(),
             Self::AdaptivePurePursuit(c) => c.validate(),
             Self::Stanley(c) => c.validate(),
+            Self::External(c) => c.validate(),
         }
     }
 
@@ -358,6 +387,7 @@ impl ControllerConfig {
             Self::PurePursuit(c) => Box::new(PurePursuit::new(*c, geom)),
             Self::AdaptivePurePursuit(c) => Box::new(PurePursuit::adaptive(*c, geom)),
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
+            Self::External(c) => Box::new(ExternalController::new(c.clone(), geom)?),
         })
     }
 
@@ -367,6 +397,7 @@ impl ControllerConfig {
             Self::Clothoid(c) => c.tracking_point,
             Self::PurePursuit(_) | Self::AdaptivePurePursuit(_) => TrackingPoint::RearAxle,
             Self::Stanley(_) => TrackingPoint::SteerAxle,
+            Self::External(c) => c.tracking_point,
         }
     }
 
@@ -377,6 +408,18 @@ impl ControllerConfig {
             Self::PurePursuit(_) => "pure_pursuit",
             Self::AdaptivePurePursuit(_) => "adaptive_pure_pursuit",
             Self::Stanley(_) => "stanley",
+            Self::External(_) => "external",
+        }
+    }
+
+    /// Record where the config was read, for controllers with paths in it (an external
+    /// controller's command resolves against `base_dir`) and for naming the run to them.
+    pub fn bind(&mut self, scenario: &str, base_dir: &std::path::Path) {
+        if let Self::External(c) = self {
+            c.context = ExternalContext {
+                scenario: scenario.to_string(),
+                base_dir: base_dir.to_path_buf(),
+            };
         }
     }
 

@@ -275,6 +275,7 @@ impl Suite {
                     ))
                 })?;
                 scn.base_dir = base_dir.to_path_buf();
+                scn.controller.bind(&scn.name, base_dir);
                 scenarios.push(scn);
             }
         }
