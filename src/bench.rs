@@ -209,6 +209,70 @@ fn sweep_peak_rss(
     Ok(peak.map(|mb| (mb, roads_built)))
 }
 
+/// A child that answers every observation with a constant: what is timed is the protocol
+/// (serialising, the pipes, the child's line I/O, parsing), not a control law.
+const ECHO_CHILD_PY: &str = "import sys
+for line in sys.stdin:
+    if line.startswith('{\"type\":\"hello\"'):
+        sys.stdout.write('{\"type\":\"ready\",\"protocol\":1}\\n')
+    elif line.startswith('{\"type\":\"bye\"'):
+        break
+    else:
+        sys.stdout.write('{\"steer_cmd_rad\":0.0}\\n')
+    sys.stdout.flush()
+";
+
+/// Wall time of `steps` external-controller steps (after 10 warm-up steps, the first of which
+/// starts the child) on observations along I-84, µs each, sorted; `None` without `python3`.
+fn external_round_trips_us(steps: usize) -> Result<Option<Vec<f64>>, RunnerError> {
+    use crate::control::{ControlGeometry, ExternalConfig, Observation};
+    let dir =
+        std::env::temp_dir().join(format!("truckbench-bench-external-{}", std::process::id()));
+    let script = dir.join("echo.py");
+    std::fs::create_dir_all(&dir)
+        .and_then(|()| std::fs::write(&script, ECHO_CHILD_PY))
+        .map_err(|e| sim::SimError::Io {
+            path: script.clone(),
+            source: e,
+        })?;
+    let cfg = ControllerConfig::External(ExternalConfig {
+        preview_offsets_m: vec![12.0],
+        ..ExternalConfig::for_command(vec!["python3".into(), script.display().to_string()])
+    });
+    let Ok(mut ctrl) = cfg.build(&ControlGeometry::tractor(3.5), None) else {
+        let _ = std::fs::remove_dir_all(&dir);
+        return Ok(None);
+    };
+    let road = crate::road::shipped("i84_cabbage_hill_wb").map_err(sim::SimError::from)?;
+    let mut times = Vec::with_capacity(steps);
+    for k in 0..steps + 10 {
+        let s_m = 30.0 + 0.25 * k as f64;
+        let p = road.eval_plan(s_m);
+        let obs = Observation {
+            time_s: 0.01 * k as f64,
+            position: p.position,
+            heading_rad: p.heading_rad,
+            body_heading_rad: p.heading_rad,
+            speed_mps: 25.0,
+            yaw_rate_radps: 25.0 * p.curvature_1pm,
+            steer_measured_rad: 0.0,
+            articulation_rad: 0.0,
+            road: &road,
+        };
+        let t0 = Instant::now();
+        let step = ctrl.step(&obs);
+        let us = t0.elapsed().as_secs_f64() * 1e6;
+        step.map_err(|e| sim::SimError::Config(format!("bench external controller: {e}")))?;
+        if k >= 10 {
+            times.push(us);
+        }
+    }
+    drop(ctrl);
+    let _ = std::fs::remove_dir_all(&dir);
+    times.sort_by(f64::total_cmp);
+    Ok(Some(times))
+}
+
 /// Run the benchmark set; `quick` shortens every run (CI).
 pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
     let reference_ns = reference_step_ns(if quick { 200_000 } else { 2_000_000 });
@@ -317,6 +381,22 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
                 target: (label.starts_with("clothoid (all enh") && q == "p99")
                     .then(|| "< 50 µs".to_string()),
                 pass: (label.starts_with("clothoid (all enh") && q == "p99").then_some(v < 50.0),
+            });
+        }
+    }
+
+    if let Some(times_us) = external_round_trips_us(if quick { 2_000 } else { 20_000 })? {
+        for (q, v) in [
+            ("p50", crate::metrics::percentile_sorted(&times_us, 0.5)),
+            ("p99", crate::metrics::percentile_sorted(&times_us, 0.99)),
+        ] {
+            rows.push(BenchRow {
+                name: format!("external controller round trip {q}, Python echo child"),
+                value: v,
+                unit: "µs".into(),
+                reference_ratio: Some(v * 1e3 / reference_ns),
+                target: (q == "p99").then(|| "< 200 µs".to_string()),
+                pass: (q == "p99").then_some(v < 200.0),
             });
         }
     }
