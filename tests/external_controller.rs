@@ -156,6 +156,11 @@ fn misbehaving_child(dir: &Path, name: &str, on_observation: &str) -> Value {
          print('{name}: about to misbehave', file=sys.stderr)\n\
          {on_observation}\n"
     );
+    child(dir, name, &script)
+}
+
+/// A Python child `name`.py in `dir` with the given source, as an external controller.
+fn child(dir: &Path, name: &str, script: &str) -> Value {
     std::fs::write(dir.join(format!("{name}.py")), script).unwrap();
     json!({
         "type": "external",
@@ -166,7 +171,7 @@ fn misbehaving_child(dir: &Path, name: &str, on_observation: &str) -> Value {
 }
 
 #[test]
-fn a_child_that_exits_hangs_or_prints_garbage_fails_its_run_and_the_suite_goes_on() {
+fn a_child_that_exits_hangs_prints_garbage_or_quits_at_hello_fails_its_run_and_the_suite_goes_on() {
     let dir = temp_dir("failures");
     let runs = [
         ("good_first", json!({"type": "pure_pursuit"})),
@@ -178,6 +183,15 @@ fn a_child_that_exits_hangs_or_prints_garbage_fails_its_run_and_the_suite_goes_o
                 &dir,
                 "garbage",
                 "print('this is not json', flush=True)\ntime.sleep(60)",
+            ),
+        ),
+        (
+            "quits_at_hello",
+            child(
+                &dir,
+                "quits_at_hello",
+                "import sys\nsys.stdin.readline()\n\
+                 print('quits_at_hello: about to misbehave', file=sys.stderr)\nsys.exit(4)\n",
             ),
         ),
         ("good_last", json!({"type": "pure_pursuit"})),
@@ -200,6 +214,7 @@ fn a_child_that_exits_hangs_or_prints_garbage_fails_its_run_and_the_suite_goes_o
         ("exits", "exited"),
         ("hangs", "within 0.5 s"),
         ("garbage", "malformed reply"),
+        ("quits_at_hello", "before sending its answer to the hello"),
     ] {
         let r = run(name);
         assert_eq!(r["status"], "failed", "{name}");

@@ -566,8 +566,13 @@ impl ExternalController {
         })
     }
 
-    fn start(&mut self, road: &Road) -> Result<ChildProc, String> {
-        let mut child = ChildProc::spawn(&self.cfg)?;
+    /// Send the hello and wait for the child's `ready`; the child is stored first, so a
+    /// failure here still reports its stderr.
+    fn hello(&mut self, road: &Road) -> Result<(), String> {
+        let child = self
+            .child
+            .as_mut()
+            .ok_or_else(|| "the child is not running".to_string())?;
         let g = &self.geometry;
         let hello = Hello {
             r#type: "hello",
@@ -606,13 +611,14 @@ impl ExternalController {
                 ready.r#type, ready.protocol
             ));
         }
-        Ok(child)
+        Ok(())
     }
 
     /// One round trip; errors are messages without the stderr tail.
     fn exchange(&mut self, obs: &Observation) -> Result<f64, String> {
         if self.child.is_none() {
-            self.child = Some(self.start(obs.road)?);
+            self.child = Some(ChildProc::spawn(&self.cfg)?);
+            self.hello(obs.road)?;
         }
         let pr = self
             .localiser
