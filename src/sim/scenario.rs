@@ -295,6 +295,7 @@ impl Suite {
                 })?;
                 scn.base_dir = base_dir.to_path_buf();
                 scn.sweep_point = sweep_point;
+                scn.controller.bind(&scn.name, base_dir);
                 scenarios.push(scn);
             }
         }
