@@ -470,7 +470,9 @@ impl<'a> CheckedSuite<'a> {
                         side_errors.push(e.into());
                     }
                 }
-                if suite.report.run_plots {
+                // A run that ended before its first sample (a controller that failed at once)
+                // has nothing to plot; its event is in the results.
+                if suite.report.run_plots && !out.trace.samples.is_empty() {
                     let plots = out_dir.join("plots");
                     if let Err(e) = std::fs::create_dir_all(&plots)
                         .map_err(|e| ReportError::Io {
