@@ -1,6 +1,7 @@
-//! Baseline controllers (docs/design/controller.md §12): fixed and Autoware-style adaptive pure
-//! pursuit at the rear axle, Stanley at the steer axle. Same localisation and output saturations as
-//! the clothoid controller.
+//! Baseline controllers (docs/design/controller.md §12): pure pursuit with a speed-scheduled
+//! lookahead and Autoware-style adaptive pure pursuit at the rear axle, Stanley with Hoffmann et
+//! al.'s high-speed damping terms at the steer axle. Same localisation and output saturations as
+//! the clothoid controller. Defaults from the paper roads at paper speeds (README, "Baselines").
 
 use serde::{Deserialize, Serialize};
 
@@ -11,20 +12,28 @@ use super::{
 };
 use crate::road::Projection;
 
-/// Fixed-lookahead pure pursuit.
+/// Pure pursuit with the speed-proportional lookahead L_d = max(L_min, T_p·v) of Coulter
+/// (CMU-RI-TR-92-01, 1992) and Snider (CMU-RI-TR-09-08, 2009): a fixed distance is
+/// either too short at highway speed or too long in curves. `lookahead_time_s = 0` gives the
+/// fixed-lookahead law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PurePursuitConfig {
-    /// L_d, 12 m: middle of the straight range, deliberately fixed
-    /// (docs/design/controller.md §12 [ENG]).
+    /// L_min, 6 m: the floor at low speed (the former fixed 12 m leaves the lane within 13 s at
+    /// 25 m/s).
     pub lookahead_m: f64,
+    /// T_p, 1.5 s: preview time, 37 m at 25 m/s; from the paper-road tuning (README,
+    /// "Baselines"): 1.0 s oscillates out of the lane on I-5 and 1.2 s leaves it on I-84 with
+    /// the tractor; 1.5 s holds I-84 but cuts the I-5 curves. 0 fixes the lookahead.
+    pub lookahead_time_s: f64,
     pub limits: SteerLimits,
 }
 
 impl Default for PurePursuitConfig {
     fn default() -> Self {
         Self {
-            lookahead_m: 12.0,
+            lookahead_m: 6.0,
+            lookahead_time_s: 1.5,
             limits: SteerLimits::default(),
         }
     }
@@ -33,26 +42,33 @@ impl Default for PurePursuitConfig {
 impl PurePursuitConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("lookahead_m", self.lookahead_m)?;
+        non_negative("lookahead_time_s", self.lookahead_time_s)?;
         self.limits.validate("limits")
+    }
+
+    fn lookahead_for(&self, speed_mps: f64) -> f64 {
+        self.lookahead_m
+            .max(self.lookahead_time_s * speed_mps.abs())
     }
 }
 
-/// Autoware-style adaptive pure pursuit (`autoware_pure_pursuit` defaults,
-/// docs/design/controller.md §12).
+/// Autoware-style adaptive pure pursuit: the `autoware_pure_pursuit` lookahead law and its
+/// curvature and error terms (docs/design/controller.md §12), with the speed gain and bounds
+/// retuned for a truck at highway speed (README, "Baselines").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptivePurePursuitConfig {
-    /// k_v, 2.4 s.
+    /// k_v, 1.5 s (Autoware: 2.4 s, which with its 15 m L_max leaves the lane at 25 m/s).
     pub k_v_s: f64,
-    /// k_e, 3.6 (lookahead grows with CTE, Autoware's convention).
+    /// k_e, 3.6 (Autoware; lookahead grows with CTE, Autoware's convention).
     pub k_e: f64,
-    /// k_κ, 120 m².
+    /// k_κ, 120 m² (Autoware).
     pub k_kappa_m2: f64,
-    /// CTE above which the k_e term is added, 0.5 m.
+    /// CTE above which the k_e term is added, 0.5 m (Autoware).
     pub e_threshold_m: f64,
-    /// L_min, 4.35 m.
+    /// L_min, 6 m (Autoware: 4.35 m).
     pub min_lookahead_m: f64,
-    /// L_max, 15 m.
+    /// L_max, 60 m (Autoware: 15 m); above T_p·v at every paper speed.
     pub max_lookahead_m: f64,
     pub limits: SteerLimits,
 }
@@ -60,12 +76,12 @@ pub struct AdaptivePurePursuitConfig {
 impl Default for AdaptivePurePursuitConfig {
     fn default() -> Self {
         Self {
-            k_v_s: 2.4,
+            k_v_s: 1.5,
             k_e: 3.6,
             k_kappa_m2: 120.0,
             e_threshold_m: 0.5,
-            min_lookahead_m: 4.35,
-            max_lookahead_m: 15.0,
+            min_lookahead_m: 6.0,
+            max_lookahead_m: 60.0,
             limits: SteerLimits::default(),
         }
     }
@@ -101,23 +117,36 @@ impl AdaptivePurePursuitConfig {
     }
 }
 
-/// Stanley (Hoffmann et al. 2007) at the steer axle.
+/// Stanley at the steer axle with the high-speed terms of Hoffmann, Tomlin, Montemerlo and
+/// Thrun, "Autonomous Automobile Trajectory Tracking for Off-Road Driving: Controller Design, Experimental
+/// Validation and Racing" (ACC 2007):
+/// δ = ψ_e + atan(k·e/(k_s + v)) − k_yaw·(r_meas − r_traj) + k_d·(δ_meas(i) − δ_meas(i+1)),
+/// r_traj = v·κ_path and i the previous control step. Without the yaw-rate damping the heavy
+/// tractor oscillates at about 0.4 Hz at highway speed, worse with higher k.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StanleyConfig {
-    /// k, 0.5 1/s (PythonRobotics `stanley_controller.py`); tune in 0.3–3
-    /// (docs/design/controller.md §12).
+    /// k, 2 1/s from the paper-road tuning (README, "Baselines"); PythonRobotics'
+    /// `stanley_controller.py` uses 0.5, which leaves a steady offset of up to 0.8 m on I-5.
     pub k_per_s: f64,
     /// k_s softening speed, 1 m/s (docs/design/controller.md §12 [ENG]).
     pub k_s_mps: f64,
+    /// k_yaw, 1 s: yaw-rate damping gain in rad per rad/s (Hoffmann's k_d,yaw with our sign:
+    /// it opposes yaw rate in excess of the path's); from the paper-road tuning (README).
+    pub k_yaw_s: f64,
+    /// k_d, 0.5: steer-delay damping gain on the measured steer change over one control step
+    /// (Hoffmann's k_d,steer; dimensionless); from the paper-road tuning (README).
+    pub k_steer_damping: f64,
     pub limits: SteerLimits,
 }
 
 impl Default for StanleyConfig {
     fn default() -> Self {
         Self {
-            k_per_s: 0.5,
+            k_per_s: 2.0,
             k_s_mps: 1.0,
+            k_yaw_s: 1.0,
+            k_steer_damping: 0.5,
             limits: SteerLimits::default(),
         }
     }
@@ -127,19 +156,21 @@ impl StanleyConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("k_per_s", self.k_per_s)?;
         positive("k_s_mps", self.k_s_mps)?;
+        non_negative("k_yaw_s", self.k_yaw_s)?;
+        non_negative("k_steer_damping", self.k_steer_damping)?;
         self.limits.validate("limits")
     }
 }
 
-/// Localisation, saturation and internals shared by the geometric baselines.
-struct Core {
+/// Localisation, saturation and internals shared by the baselines.
+pub(super) struct Core {
     localiser: Localiser,
     saturation: SteerSaturation,
-    internals: ControllerInternals,
+    pub(super) internals: ControllerInternals,
 }
 
 impl Core {
-    fn new(limits: SteerLimits) -> Self {
+    pub(super) fn new(limits: SteerLimits) -> Self {
         Self {
             localiser: Localiser::new(),
             saturation: SteerSaturation::new(limits),
@@ -147,7 +178,11 @@ impl Core {
         }
     }
 
-    fn locate(&mut self, obs: &Observation, heading_rad: f64) -> Result<Projection, ControlError> {
+    pub(super) fn locate(
+        &mut self,
+        obs: &Observation,
+        heading_rad: f64,
+    ) -> Result<Projection, ControlError> {
         if !(obs.position.x.is_finite()
             && obs.position.y.is_finite()
             && heading_rad.is_finite()
@@ -163,7 +198,7 @@ impl Core {
         Ok(pr)
     }
 
-    fn finish(&mut self, demand_rad: f64, obs: &Observation) -> f64 {
+    pub(super) fn finish(&mut self, demand_rad: f64, obs: &Observation) -> f64 {
         let (out, s, r) =
             self.saturation
                 .apply(demand_rad, obs.steer_measured_rad, CONTROL_PERIOD_S);
@@ -208,7 +243,7 @@ impl LateralController for PurePursuit {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.heading_rad)?;
         let l_d = match &self.law {
-            PursuitLaw::Fixed(c) => c.lookahead_m,
+            PursuitLaw::Fixed(c) => c.lookahead_for(obs.speed_mps),
             PursuitLaw::Adaptive(c) => c.lookahead_m(
                 obs.speed_mps,
                 obs.road.eval_plan(pr.s_m).curvature_1pm,
@@ -239,10 +274,12 @@ impl LateralController for PurePursuit {
     }
 }
 
-/// Stanley: δ = ψ_e + atan(k·e/(k_s + v)), ψ_e from the body heading, e + when the path is left.
+/// Stanley: δ = ψ_e + atan(k·e/(k_s + v)) plus Hoffmann's damping terms ([`StanleyConfig`]),
+/// ψ_e from the body heading, e + when the path is left.
 pub struct Stanley {
     cfg: StanleyConfig,
     core: Core,
+    prev_steer_measured_rad: Option<f64>,
 }
 
 impl Stanley {
@@ -250,6 +287,7 @@ impl Stanley {
         Self {
             cfg,
             core: Core::new(cfg.limits),
+            prev_steer_measured_rad: None,
         }
     }
 }
@@ -258,8 +296,15 @@ impl LateralController for Stanley {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let e = -pr.lateral_m;
+        let yaw_rate_path_radps = obs.speed_mps * obs.road.eval_plan(pr.s_m).curvature_1pm;
+        let prev = self
+            .prev_steer_measured_rad
+            .replace(obs.steer_measured_rad)
+            .unwrap_or(obs.steer_measured_rad);
         let demand = pr.heading_error_rad
-            + (self.cfg.k_per_s * e).atan2(self.cfg.k_s_mps + obs.speed_mps.abs());
+            + (self.cfg.k_per_s * e).atan2(self.cfg.k_s_mps + obs.speed_mps.abs())
+            - self.cfg.k_yaw_s * (obs.yaw_rate_radps - yaw_rate_path_radps)
+            + self.cfg.k_steer_damping * (prev - obs.steer_measured_rad);
         Ok(self.core.finish(demand, obs))
     }
 
