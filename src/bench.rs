@@ -276,7 +276,14 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
         }
     }
 
-    let controllers: [(&str, serde_json::Value); 5] = [
+    // The LQR carries the linear model of the bench vehicle, read off its file.
+    let vehicle_file = crate::data::root()
+        .map_err(sim::SimError::from)?
+        .join("vehicles/tractor_semitrailer.json");
+    let lqr_model = crate::vehicle::VehicleParams::from_file(&vehicle_file)
+        .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
+        .map_err(|e| sim::SimError::Config(e.to_string()))?;
+    let controllers: [(&str, serde_json::Value); 6] = [
         (
             "clothoid (all enhancements)",
             serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
@@ -293,6 +300,10 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
             serde_json::json!({"type": "adaptive_pure_pursuit"}),
         ),
         ("stanley", serde_json::json!({"type": "stanley"})),
+        (
+            "lqr",
+            serde_json::json!({"type": "lqr", "model": lqr_model}),
+        ),
     ];
     for (label, cfg) in controllers {
         let cfg: ControllerConfig =
@@ -305,6 +316,12 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
         )?)?;
         let out = sim::run(&prep, &never)?;
         let timing = crate::metrics::Timing::of(&out.trace, 1.0);
+        // Reported targets (not enforced): 50 µs for the paper's controller, 20 µs for the LQR.
+        let target_us = match label {
+            "clothoid (all enhancements)" => Some(50.0),
+            "lqr" => Some(20.0),
+            _ => None,
+        };
         for (q, v) in [
             ("p50", timing.controller_p50_us),
             ("p99", timing.controller_p99_us),
@@ -314,9 +331,10 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
                 value: v,
                 unit: "µs".into(),
                 reference_ratio: Some(v * 1e3 / reference_ns),
-                target: (label.starts_with("clothoid (all enh") && q == "p99")
-                    .then(|| "< 50 µs".to_string()),
-                pass: (label.starts_with("clothoid (all enh") && q == "p99").then_some(v < 50.0),
+                target: target_us
+                    .filter(|_| q == "p99")
+                    .map(|t| format!("< {t} µs")),
+                pass: target_us.filter(|_| q == "p99").map(|t| v < t),
             });
         }
     }

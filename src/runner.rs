@@ -724,6 +724,15 @@ pub fn single_run_suite(
         cfg.validate()
             .map_err(|e| SimError::Config(format!("{controller}: {e}")))?;
         cfg
+    } else if controller == "lqr" {
+        // The LQR's linear model is the vehicle file's own.
+        let model = crate::vehicle::VehicleParams::from_file(Path::new(vehicle))
+            .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
+            .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?;
+        ControllerConfig::Lqr(
+            serde_json::from_value(serde_json::json!({ "model": model }))
+                .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?,
+        )
     } else {
         serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
             SimError::Config(format!(

@@ -11,6 +11,7 @@ mod frechet;
 mod internals;
 mod lead;
 mod lookahead;
+mod lqr;
 mod maps;
 pub mod speed;
 
@@ -38,6 +39,10 @@ pub use frechet::{DiscreteFrechet, discrete_frechet};
 pub use internals::{ControllerInternals, RejectReason, Rejection, SegmentClass};
 pub use lead::LeadFilter;
 pub use lookahead::{LookaheadRateControl, RateControlConfig, RateStep};
+pub use lqr::{
+    Lqr, LqrConfig, LqrDesign, LqrWeights, PreviewConfig, SingleTrackModel, SpeedSchedule, expm,
+    lqr_gain, solve_dare, zoh,
+};
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
 
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
@@ -321,6 +326,7 @@ pub enum ControllerConfig {
     PurePursuit(PurePursuitConfig),
     AdaptivePurePursuit(AdaptivePurePursuitConfig),
     Stanley(StanleyConfig),
+    Lqr(LqrConfig),
 }
 
 impl ControllerConfig {
@@ -341,6 +347,7 @@ impl ControllerConfig {
             Self::PurePursuit(c) => c.validate(),
             Self::AdaptivePurePursuit(c) => c.validate(),
             Self::Stanley(c) => c.validate(),
+            Self::Lqr(c) => c.validate(),
         }
     }
 
@@ -358,6 +365,7 @@ impl ControllerConfig {
             Self::PurePursuit(c) => Box::new(PurePursuit::new(*c, geom)),
             Self::AdaptivePurePursuit(c) => Box::new(PurePursuit::adaptive(*c, geom)),
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
+            Self::Lqr(c) => Box::new(Lqr::new(*c, geom)?),
         })
     }
 
@@ -367,6 +375,7 @@ impl ControllerConfig {
             Self::Clothoid(c) => c.tracking_point,
             Self::PurePursuit(_) | Self::AdaptivePurePursuit(_) => TrackingPoint::RearAxle,
             Self::Stanley(_) => TrackingPoint::SteerAxle,
+            Self::Lqr(c) => c.tracking_point(),
         }
     }
 
@@ -377,6 +386,7 @@ impl ControllerConfig {
             Self::PurePursuit(_) => "pure_pursuit",
             Self::AdaptivePurePursuit(_) => "adaptive_pure_pursuit",
             Self::Stanley(_) => "stanley",
+            Self::Lqr(_) => "lqr",
         }
     }
 

@@ -1,0 +1,597 @@
+//! LQR with curvature feed-forward and preview: the model-based baseline a controls engineer
+//! compares against first (Apollo's `lat_controller` has the same structure).
+//!
+//! Model: the dynamic single-track model in error coordinates of Rajamani, *Vehicle Dynamics and
+//! Control* (2nd ed., 2012), section 2.5: states e_y (lateral offset of the CG, + left of the
+//! path), ė_y, e_ψ = ψ − ψ_path and ė_ψ, built from the tractor's mass, yaw inertia, axle
+//! positions and axle cornering stiffnesses at the static loads. Augmented with the steering
+//! actuator's first-order lag (δ̇ = (u − δ)/τ) and its transport delay as a chain of past commands,
+//! discretised by an exact zero-order hold at the 10 ms control period. The input is the command
+//! change per step, so the cost weighs steer rate. Gains come from the discrete algebraic Riccati
+//! equation, solved at start-up over a speed grid and interpolated linearly.
+//!
+//! Feed-forward (Rajamani sections 3.3–3.4): the steady-state steer δ_ss = (L + K·v²)·κ with the vehicle's
+//! understeer gradient K, and the steady-state heading error e_ψ,ss = (−l_r + l_f·m·v²/(C_r·L))·κ
+//! that the feedback must not fight. δ_ss is taken from the path curvature averaged over a window
+//! centred `preview.time_s` ahead (default: the actuator's lag plus delay).
+//!
+//! The trailer of a tractor-semitrailer is not modelled: the tractor model with the cornering
+//! stiffnesses at the coupled static loads is used, and the understeer gradient is the coupled
+//! vehicle's.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::baselines::Core;
+use super::{
+    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
+    Observation, SteerLimits, TrackingPoint, invalid, non_negative, positive,
+};
+use crate::vehicle::{VehicleError, VehicleParams};
+
+/// Linear single-track data of the tractor; `SingleTrackModel::from_vehicle` reads it off a
+/// vehicle file (suite files carry the numbers it gives; a test pins them to the files).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SingleTrackModel {
+    /// Tractor mass m, kg (the trailer is unmodelled).
+    pub mass_kg: f64,
+    /// Tractor yaw inertia I_z, kg·m².
+    pub yaw_inertia_kgm2: f64,
+    /// CG behind the steer axle, l_f, m.
+    pub cg_behind_steer_axle_m: f64,
+    /// Steer axle to drive axle, L = l_f + l_r, m.
+    pub wheelbase_m: f64,
+    /// Steer-axle cornering stiffness C_f at its static load (whole axle), N/rad.
+    pub steer_cornering_n_per_rad: f64,
+    /// Drive-axle cornering stiffness C_r at its static load (whole axle), N/rad.
+    pub drive_cornering_n_per_rad: f64,
+    /// Understeer gradient of the whole vehicle, K = (W_f/C_f − W_r/C_r)/g, rad/(m/s²).
+    pub understeer_rad_per_mps2: f64,
+    /// Steering actuator first-order lag τ, s.
+    pub steer_lag_s: f64,
+    /// Steering actuator transport delay, s; modelled as whole control periods (rounded).
+    pub steer_delay_s: f64,
+}
+
+impl SingleTrackModel {
+    /// The model of a vehicle file: tractor mass and I_zz, a1, L1, the tyre model's cornering
+    /// stiffnesses at the coupled static loads, and the steering actuator's lag and delay.
+    pub fn from_vehicle(p: &VehicleParams) -> Result<Self, VehicleError> {
+        let lc = p.linear_constants()?;
+        let t = &p.tractor;
+        Ok(Self {
+            mass_kg: t.mass_kg,
+            yaw_inertia_kgm2: t.inertia_kgm2.zz,
+            cg_behind_steer_axle_m: t.cg_x_m,
+            wheelbase_m: t.wheelbase_m,
+            steer_cornering_n_per_rad: lc.steer_cornering_n_per_rad,
+            drive_cornering_n_per_rad: lc.drive_cornering_n_per_rad,
+            understeer_rad_per_mps2: lc.understeer_rad_per_mps2,
+            steer_lag_s: t.steering.lag_s,
+            steer_delay_s: t.steering.delay_s,
+        })
+    }
+
+    fn validate(&self) -> Result<(), ControlError> {
+        positive("model.mass_kg", self.mass_kg)?;
+        positive("model.yaw_inertia_kgm2", self.yaw_inertia_kgm2)?;
+        positive("model.wheelbase_m", self.wheelbase_m)?;
+        positive("model.cg_behind_steer_axle_m", self.cg_behind_steer_axle_m)?;
+        if self.cg_behind_steer_axle_m >= self.wheelbase_m {
+            return Err(invalid(
+                "model.cg_behind_steer_axle_m",
+                format!(
+                    "{} m is not between the axles (wheelbase {} m)",
+                    self.cg_behind_steer_axle_m, self.wheelbase_m
+                ),
+            ));
+        }
+        positive(
+            "model.steer_cornering_n_per_rad",
+            self.steer_cornering_n_per_rad,
+        )?;
+        positive(
+            "model.drive_cornering_n_per_rad",
+            self.drive_cornering_n_per_rad,
+        )?;
+        if !self.understeer_rad_per_mps2.is_finite() {
+            return Err(invalid("model.understeer_rad_per_mps2", "must be finite"));
+        }
+        positive("model.steer_lag_s", self.steer_lag_s)?;
+        non_negative("model.steer_delay_s", self.steer_delay_s)?;
+        if self.delay_steps() > MAX_DELAY_STEPS {
+            return Err(invalid(
+                "model.steer_delay_s",
+                format!(
+                    "{} s is more than {MAX_DELAY_STEPS} control periods",
+                    self.steer_delay_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn delay_steps(&self) -> usize {
+        (self.steer_delay_s / CONTROL_PERIOD_S).round() as usize
+    }
+
+    /// Continuous-time (A, B) of [e_y, ė_y, e_ψ, ė_ψ, δ] with the steer command as input:
+    /// Rajamani section 2.5 with axle stiffnesses (his 2C_f, 2C_r), plus the actuator lag.
+    pub fn continuous(&self, speed_mps: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (m, iz, v) = (self.mass_kg, self.yaw_inertia_kgm2, speed_mps);
+        let (cf, cr) = (
+            self.steer_cornering_n_per_rad,
+            self.drive_cornering_n_per_rad,
+        );
+        let (lf, lr) = (
+            self.cg_behind_steer_axle_m,
+            self.wheelbase_m - self.cg_behind_steer_axle_m,
+        );
+        let mut a = DMatrix::zeros(5, 5);
+        a[(0, 1)] = 1.0;
+        a[(1, 1)] = -(cf + cr) / (m * v);
+        a[(1, 2)] = (cf + cr) / m;
+        a[(1, 3)] = (-cf * lf + cr * lr) / (m * v);
+        a[(1, 4)] = cf / m;
+        a[(2, 3)] = 1.0;
+        a[(3, 1)] = -(cf * lf - cr * lr) / (iz * v);
+        a[(3, 2)] = (cf * lf - cr * lr) / iz;
+        a[(3, 3)] = -(cf * lf * lf + cr * lr * lr) / (iz * v);
+        a[(3, 4)] = cf * lf / iz;
+        a[(4, 4)] = -1.0 / self.steer_lag_s;
+        let mut b = DMatrix::zeros(5, 1);
+        b[(4, 0)] = 1.0 / self.steer_lag_s;
+        (a, b)
+    }
+
+    /// Steady-state steer δ_ss and heading error e_ψ,ss on a path of curvature κ at speed v
+    /// (Rajamani sections 3.3–3.4, with the vehicle's understeer gradient in δ_ss).
+    fn steady_state(&self, speed_mps: f64, curvature_1pm: f64) -> (f64, f64) {
+        let v2 = speed_mps * speed_mps;
+        let lf = self.cg_behind_steer_axle_m;
+        let lr = self.wheelbase_m - lf;
+        let steer = (self.wheelbase_m + self.understeer_rad_per_mps2 * v2) * curvature_1pm;
+        let heading = (-lr
+            + lf * self.mass_kg * v2 / (self.drive_cornering_n_per_rad * self.wheelbase_m))
+            * curvature_1pm;
+        (steer, heading)
+    }
+}
+
+/// Delay chains longer than this (0.5 s) are refused: the model would be mostly delay.
+const MAX_DELAY_STEPS: usize = 50;
+
+/// Diagonal LQR weights per control step. Units make each term dimensionless; defaults from
+/// the paper-road tuning (README, "Baselines").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LqrWeights {
+    /// On e_y², 1/m².
+    pub lateral_per_m2: f64,
+    /// On ė_y², s²/m².
+    pub lateral_rate_s2_per_m2: f64,
+    /// On e_ψ² (about its steady-state value), 1/rad².
+    pub heading_per_rad2: f64,
+    /// On ė_ψ², s²/rad².
+    pub heading_rate_s2_per_rad2: f64,
+    /// On the road-wheel angle about its steady-state value, 1/rad².
+    pub steer_per_rad2: f64,
+    /// On the commanded steer rate (δ̇)², s²/rad²; must be > 0.
+    pub steer_rate_s2_per_rad2: f64,
+}
+
+impl Default for LqrWeights {
+    fn default() -> Self {
+        Self {
+            lateral_per_m2: 1.0,
+            lateral_rate_s2_per_m2: 0.1,
+            heading_per_rad2: 10.0,
+            heading_rate_s2_per_rad2: 1.0,
+            steer_per_rad2: 1.0,
+            steer_rate_s2_per_rad2: 10.0,
+        }
+    }
+}
+
+impl LqrWeights {
+    fn validate(&self) -> Result<(), ControlError> {
+        non_negative("weights.lateral_per_m2", self.lateral_per_m2)?;
+        non_negative(
+            "weights.lateral_rate_s2_per_m2",
+            self.lateral_rate_s2_per_m2,
+        )?;
+        non_negative("weights.heading_per_rad2", self.heading_per_rad2)?;
+        non_negative(
+            "weights.heading_rate_s2_per_rad2",
+            self.heading_rate_s2_per_rad2,
+        )?;
+        non_negative("weights.steer_per_rad2", self.steer_per_rad2)?;
+        positive(
+            "weights.steer_rate_s2_per_rad2",
+            self.steer_rate_s2_per_rad2,
+        )
+    }
+}
+
+/// Speeds the Riccati equation is solved at; gains between are interpolated, outside clamped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpeedSchedule {
+    /// Lowest design speed, 5 m/s (the model has 1/v terms).
+    pub min_speed_mps: f64,
+    /// Highest design speed, 35 m/s (above the paper's 89 km/h).
+    pub max_speed_mps: f64,
+    /// Grid step, 2 m/s.
+    pub step_mps: f64,
+}
+
+impl Default for SpeedSchedule {
+    fn default() -> Self {
+        Self {
+            min_speed_mps: 5.0,
+            max_speed_mps: 35.0,
+            step_mps: 2.0,
+        }
+    }
+}
+
+impl SpeedSchedule {
+    fn validate(&self) -> Result<(), ControlError> {
+        positive("schedule.min_speed_mps", self.min_speed_mps)?;
+        positive("schedule.step_mps", self.step_mps)?;
+        if !(self.max_speed_mps.is_finite() && self.max_speed_mps >= self.min_speed_mps) {
+            return Err(invalid(
+                "schedule.max_speed_mps",
+                format!(
+                    "empty range [{}, {}] m/s",
+                    self.min_speed_mps, self.max_speed_mps
+                ),
+            ));
+        }
+        if self.speeds().len() > MAX_SCHEDULE_POINTS {
+            return Err(invalid(
+                "schedule.step_mps",
+                format!("more than {MAX_SCHEDULE_POINTS} design speeds"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn speeds(&self) -> Vec<f64> {
+        let n = ((self.max_speed_mps - self.min_speed_mps) / self.step_mps).floor() as usize;
+        (0..=n.min(MAX_SCHEDULE_POINTS))
+            .map(|i| self.min_speed_mps + i as f64 * self.step_mps)
+            .collect()
+    }
+}
+
+/// Bound on the start-up work.
+const MAX_SCHEDULE_POINTS: usize = 200;
+
+/// Where the feed-forward curvature is read.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PreviewConfig {
+    /// Centre of the preview window ahead of the CG, s; `null`/absent = the actuator's lag plus
+    /// delay, the time a command takes to act.
+    pub time_s: Option<f64>,
+    /// Length of the window the curvature is averaged over, s (0 = one point); 0.5 s
+    /// [ENG] smooths the curvature steps at the ends of arcs.
+    pub window_s: f64,
+}
+
+impl Default for PreviewConfig {
+    fn default() -> Self {
+        Self {
+            time_s: None,
+            window_s: 0.5,
+        }
+    }
+}
+
+/// Points the preview window is sampled at.
+const PREVIEW_SAMPLES: usize = 5;
+
+/// `{"type": "lqr", "model": {...}, ...}`: see the module documentation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqrConfig {
+    /// The vehicle's linear model; required (numbers from `SingleTrackModel::from_vehicle`).
+    pub model: SingleTrackModel,
+    #[serde(default)]
+    pub weights: LqrWeights,
+    #[serde(default)]
+    pub schedule: SpeedSchedule,
+    #[serde(default)]
+    pub preview: PreviewConfig,
+    #[serde(default)]
+    pub limits: SteerLimits,
+}
+
+/// The discrete design at one speed: z_{k+1} = A·z_k + B·Δu_k, z = [e_y, ė_y, e_ψ, ė_ψ, δ,
+/// u_{k−1}, …, u_{k−d}], cost Σ zᵀQz + R·Δu², Δu = −K·z.
+#[derive(Debug, Clone)]
+pub struct LqrDesign {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub q: DMatrix<f64>,
+    pub r: f64,
+    /// Riccati solution.
+    pub p: DMatrix<f64>,
+    /// Gain row, length of z.
+    pub k: DVector<f64>,
+}
+
+impl LqrConfig {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        self.model.validate()?;
+        self.weights.validate()?;
+        self.schedule.validate()?;
+        if let Some(t) = self.preview.time_s {
+            non_negative("preview.time_s", t)?;
+        }
+        non_negative("preview.window_s", self.preview.window_s)?;
+        self.limits.validate("limits")
+    }
+
+    /// The CG on the tractor centreline.
+    pub fn tracking_point(&self) -> TrackingPoint {
+        TrackingPoint::Centreline {
+            behind_steer_axle_m: self.model.cg_behind_steer_axle_m,
+        }
+    }
+
+    /// Discretise the augmented model at `speed_mps` and solve its Riccati equation.
+    pub fn design(&self, speed_mps: f64) -> Result<LqrDesign, ControlError> {
+        let (ac, bc) = self.model.continuous(speed_mps);
+        let (ad, bd) = zoh(&ac, &bc, CONTROL_PERIOD_S);
+        let d = self.model.delay_steps();
+        let nh = d.max(1);
+        let n = 5 + nh;
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 1);
+        a.view_mut((0, 0), (5, 5)).copy_from(&ad);
+        // The command acting now is u_{k−d}; with no delay it is u_{k−1} + Δu_k.
+        let acting = 5 + d.max(1) - 1;
+        a.view_mut((0, acting), (5, 1)).copy_from(&bd);
+        if d == 0 {
+            b.view_mut((0, 0), (5, 1)).copy_from(&bd);
+        }
+        a[(5, 5)] = 1.0;
+        b[(5, 0)] = 1.0;
+        for j in 1..nh {
+            a[(5 + j, 5 + j - 1)] = 1.0;
+        }
+        let w = &self.weights;
+        let mut q = DMatrix::zeros(n, n);
+        for (i, v) in [
+            w.lateral_per_m2,
+            w.lateral_rate_s2_per_m2,
+            w.heading_per_rad2,
+            w.heading_rate_s2_per_rad2,
+            w.steer_per_rad2,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            q[(i, i)] = v;
+        }
+        let r = w.steer_rate_s2_per_rad2 / (CONTROL_PERIOD_S * CONTROL_PERIOD_S);
+        let p = solve_dare(&a, &b, &q, r).ok_or_else(|| {
+            invalid(
+                "weights",
+                format!("the Riccati equation has no stabilising solution at {speed_mps} m/s"),
+            )
+        })?;
+        let k = lqr_gain(&a, &b, &p, r);
+        Ok(LqrDesign { a, b, q, r, p, k })
+    }
+}
+
+/// K = (R + BᵀPB)⁻¹·BᵀPA for a single input, as a column.
+pub fn lqr_gain(a: &DMatrix<f64>, b: &DMatrix<f64>, p: &DMatrix<f64>, r: f64) -> DVector<f64> {
+    let bt_p = b.transpose() * p;
+    let denom = r + (&bt_p * b)[(0, 0)];
+    let row = (&bt_p * a) / denom;
+    row.transpose().column(0).into_owned()
+}
+
+/// e^M by scaling and squaring with a Taylor series: M is scaled by 2^−s until its ∞-norm is
+/// ≤ 0.5, where 20 terms leave a truncation error below 1e−25, then squared s times.
+pub fn expm(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.nrows();
+    let norm = m
+        .row_iter()
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scaled = m / 2f64.powi(s);
+    let mut sum = DMatrix::identity(n, n);
+    let mut term = DMatrix::identity(n, n);
+    for k in 1..=20 {
+        term = &term * &scaled / k as f64;
+        sum += &term;
+    }
+    for _ in 0..s {
+        sum = &sum * &sum;
+    }
+    sum
+}
+
+/// Exact zero-order-hold discretisation: exp([[A, B], [0, 0]]·T) = [[A_d, B_d], [0, I]].
+pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt_s: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut big = DMatrix::zeros(n + m, n + m);
+    big.view_mut((0, 0), (n, n)).copy_from(&(a * dt_s));
+    big.view_mut((0, n), (n, m)).copy_from(&(b * dt_s));
+    let e = expm(&big);
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+/// Discrete algebraic Riccati equation P = Q + AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA by the
+/// structure-preserving doubling algorithm (Chu, Fan, Lin, Linear Algebra Appl. 396, 2005),
+/// which converges quadratically; `None` when it does not converge.
+pub fn solve_dare(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: f64,
+) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut ak = a.clone();
+    let mut gk = b * b.transpose() / r;
+    let mut hk = q.clone();
+    for _ in 0..SDA_MAX_ITERATIONS {
+        let w = (&eye + &gk * &hk).try_inverse()?;
+        let wa = &w * &ak;
+        let a_next = &ak * &wa;
+        let g_next = &gk + &ak * &w * &gk * ak.transpose();
+        let h_next = &hk + ak.transpose() * &hk * &wa;
+        let change = (&h_next - &hk).abs().max();
+        let scale = h_next.abs().max().max(1e-300);
+        ak = a_next;
+        gk = g_next;
+        hk = h_next;
+        if !hk.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        if change <= 1e-13 * scale {
+            return Some((&hk + hk.transpose()) / 2.0);
+        }
+    }
+    None
+}
+
+/// Doubling iterations: each doubles the horizon, so 80 covers 2^80 steps.
+const SDA_MAX_ITERATIONS: usize = 80;
+
+/// The LQR controller: gains per design speed, the command history of the delay chain.
+pub struct Lqr {
+    cfg: LqrConfig,
+    speeds_mps: Vec<f64>,
+    gains: Vec<Vec<f64>>,
+    /// u_{k−1}, …, u_{k−d}: the controller's own saturated outputs.
+    history_rad: Vec<f64>,
+    preview_time_s: f64,
+    core: Core,
+}
+
+impl Lqr {
+    pub fn new(cfg: LqrConfig, geom: &ControlGeometry) -> Result<Self, ControlError> {
+        cfg.validate()?;
+        if (cfg.model.wheelbase_m - geom.wheelbase_m).abs() > 1e-3 {
+            return Err(invalid(
+                "model.wheelbase_m",
+                format!(
+                    "{} m, but the vehicle's wheelbase is {} m (model of another vehicle?)",
+                    cfg.model.wheelbase_m, geom.wheelbase_m
+                ),
+            ));
+        }
+        let speeds_mps = cfg.schedule.speeds();
+        let gains = speeds_mps
+            .iter()
+            .map(|&v| cfg.design(v).map(|d| d.k.iter().copied().collect()))
+            .collect::<Result<Vec<Vec<f64>>, _>>()?;
+        let n_history = cfg.model.delay_steps().max(1);
+        Ok(Self {
+            preview_time_s: cfg
+                .preview
+                .time_s
+                .unwrap_or(cfg.model.steer_lag_s + cfg.model.steer_delay_s),
+            cfg,
+            speeds_mps,
+            gains,
+            history_rad: vec![f64::NAN; n_history],
+            core: Core::new(cfg.limits),
+        })
+    }
+
+    /// Gain row at a speed, linear between design speeds, clamped outside.
+    fn gain(&self, speed_mps: f64, out: &mut [f64]) {
+        let sp = &self.speeds_mps;
+        let i = sp.partition_point(|&s| s <= speed_mps);
+        let (lo, hi, t) = if i == 0 {
+            (0, 0, 0.0)
+        } else if i >= sp.len() {
+            (sp.len() - 1, sp.len() - 1, 0.0)
+        } else {
+            (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
+        };
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.gains[lo][j] * (1.0 - t) + self.gains[hi][j] * t;
+        }
+    }
+
+    /// Mean path curvature over the preview window centred v·τ ahead of station `s_m`.
+    fn preview_curvature(&self, obs: &Observation, s_m: f64, speed_mps: f64) -> f64 {
+        let w = self.cfg.preview.window_s;
+        let sum: f64 = (0..PREVIEW_SAMPLES)
+            .map(|i| {
+                let f = i as f64 / (PREVIEW_SAMPLES - 1) as f64 - 0.5;
+                let ahead = (speed_mps * (self.preview_time_s + f * w)).max(0.0);
+                obs.road
+                    .eval_plan((s_m + ahead).min(obs.road.length_m()))
+                    .curvature_1pm
+            })
+            .sum();
+        sum / PREVIEW_SAMPLES as f64
+    }
+}
+
+impl LateralController for Lqr {
+    fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
+        let pr = self.core.locate(obs, obs.body_heading_rad)?;
+        let v = obs.speed_mps.abs();
+        let path_heading_rad = obs.body_heading_rad + pr.heading_error_rad;
+        let kappa_now = obs.road.eval_plan(pr.s_m).curvature_1pm;
+        let kappa_ff = self.preview_curvature(obs, pr.s_m, v);
+        let design_v = v.max(self.cfg.schedule.min_speed_mps);
+        let (_, heading_ss) = self.cfg.model.steady_state(design_v, kappa_now);
+        let (steer_ff, _) = self.cfg.model.steady_state(design_v, kappa_ff);
+        if self.history_rad[0].is_nan() {
+            self.history_rad.fill(obs.steer_measured_rad);
+        }
+        let mut k = [0.0; 5 + MAX_DELAY_STEPS];
+        let k = &mut k[..5 + self.history_rad.len()];
+        self.gain(v, k);
+        let state = [
+            pr.lateral_m,
+            obs.speed_mps * (obs.heading_rad - path_heading_rad).sin(),
+            -pr.heading_error_rad - heading_ss,
+            obs.yaw_rate_radps - obs.speed_mps * kappa_now,
+            obs.steer_measured_rad - steer_ff,
+        ];
+        let mut du = 0.0;
+        for (z, g) in state.iter().zip(&k[..5]) {
+            du -= z * g;
+        }
+        for (h, g) in self.history_rad.iter().zip(&k[5..]) {
+            du -= (h - steer_ff) * g;
+        }
+        let it = &mut self.core.internals;
+        it.curvature_cmd_1pm = Some(kappa_ff);
+        it.lookahead_m = Some(v * self.preview_time_s);
+        let out = self.core.finish(self.history_rad[0] + du, obs);
+        self.history_rad.rotate_right(1);
+        self.history_rad[0] = out;
+        Ok(out)
+    }
+
+    fn internals(&self) -> &ControllerInternals {
+        &self.core.internals
+    }
+
+    fn name(&self) -> &str {
+        "lqr"
+    }
+}
