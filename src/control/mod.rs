@@ -12,6 +12,7 @@ mod frechet;
 mod internals;
 mod lead;
 mod lookahead;
+mod lqr;
 mod maps;
 pub mod speed;
 
@@ -42,6 +43,10 @@ pub use frechet::{DiscreteFrechet, discrete_frechet};
 pub use internals::{ControllerInternals, RejectReason, Rejection, SegmentClass};
 pub use lead::LeadFilter;
 pub use lookahead::{LookaheadRateControl, RateControlConfig, RateStep};
+pub use lqr::{
+    Lqr, LqrConfig, LqrDesign, LqrWeights, PreviewConfig, SingleTrackModel, SpeedSchedule, expm,
+    lqr_gain, solve_dare, zoh,
+};
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
 
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
@@ -349,6 +354,8 @@ pub enum ControllerConfig {
     Stanley(StanleyConfig),
     /// A controller in another process (docs/external-controller.md).
     External(ExternalConfig),
+    /// LQR with preview on the dynamic single-track error model.
+    Lqr(LqrConfig),
 }
 
 impl ControllerConfig {
@@ -370,6 +377,7 @@ impl ControllerConfig {
             Self::AdaptivePurePursuit(c) => c.validate(),
             Self::Stanley(c) => c.validate(),
             Self::External(c) => c.validate(),
+            Self::Lqr(c) => c.validate(),
         }
     }
 
@@ -388,6 +396,7 @@ impl ControllerConfig {
             Self::AdaptivePurePursuit(c) => Box::new(PurePursuit::adaptive(*c, geom)),
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
             Self::External(c) => Box::new(ExternalController::new(c.clone(), geom)?),
+            Self::Lqr(c) => Box::new(Lqr::new(*c, geom)?),
         })
     }
 
@@ -398,6 +407,7 @@ impl ControllerConfig {
             Self::PurePursuit(_) | Self::AdaptivePurePursuit(_) => TrackingPoint::RearAxle,
             Self::Stanley(_) => TrackingPoint::SteerAxle,
             Self::External(c) => c.tracking_point,
+            Self::Lqr(c) => c.tracking_point(),
         }
     }
 
@@ -409,6 +419,7 @@ impl ControllerConfig {
             Self::AdaptivePurePursuit(_) => "adaptive_pure_pursuit",
             Self::Stanley(_) => "stanley",
             Self::External(_) => "external",
+            Self::Lqr(_) => "lqr",
         }
     }
 
