@@ -277,7 +277,7 @@ impl Localiser {
 
 /// Path position and heading at a station; beyond the road end the path continues straight
 /// along the end tangent, so lookahead points never collapse onto the last node.
-pub(crate) fn path_pose(road: &Road, s_m: f64) -> (Point2<f64>, f64) {
+pub fn path_pose(road: &Road, s_m: f64) -> (Point2<f64>, f64) {
     let len = road.length_m();
     let rp = road.eval_plan(s_m);
     if s_m > len {

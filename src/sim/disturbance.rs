@@ -419,17 +419,60 @@ impl Rng {
 }
 
 /// What stands between the true state and the controller: noise, bias, latency.
-pub struct Sensor<'a> {
+pub struct Sensor {
     cfg: SensingDisturbance,
     rng: Rng,
     bias_xy_m: [f64; 2],
     bias_heading_rad: f64,
     /// Noisy observations not yet delivered, oldest first.
-    pipeline: VecDeque<Observation<'a>>,
+    pipeline: VecDeque<Reading>,
     delay_periods: usize,
 }
 
-impl<'a> Sensor<'a> {
+/// An observation without its road, as it waits in the latency pipeline: the road is the same
+/// every period, and leaving it out lets a sensor live beside the road it observes.
+#[derive(Debug, Clone, Copy)]
+struct Reading {
+    time_s: f64,
+    position: nalgebra::Point2<f64>,
+    heading_rad: f64,
+    body_heading_rad: f64,
+    speed_mps: f64,
+    yaw_rate_radps: f64,
+    steer_measured_rad: f64,
+    articulation_rad: f64,
+}
+
+impl Reading {
+    fn of(o: &Observation) -> Self {
+        Self {
+            time_s: o.time_s,
+            position: o.position,
+            heading_rad: o.heading_rad,
+            body_heading_rad: o.body_heading_rad,
+            speed_mps: o.speed_mps,
+            yaw_rate_radps: o.yaw_rate_radps,
+            steer_measured_rad: o.steer_measured_rad,
+            articulation_rad: o.articulation_rad,
+        }
+    }
+
+    fn on<'a>(self, road: &'a crate::road::Road) -> Observation<'a> {
+        Observation {
+            time_s: self.time_s,
+            position: self.position,
+            heading_rad: self.heading_rad,
+            body_heading_rad: self.body_heading_rad,
+            speed_mps: self.speed_mps,
+            yaw_rate_radps: self.yaw_rate_radps,
+            steer_measured_rad: self.steer_measured_rad,
+            articulation_rad: self.articulation_rad,
+            road,
+        }
+    }
+}
+
+impl Sensor {
     /// `None` config: a perfect sensor (the observation passes unchanged).
     pub fn new(cfg: Option<&SensingDisturbance>, seed: u64) -> Self {
         let cfg = cfg.cloned().unwrap_or_default();
@@ -446,7 +489,7 @@ impl<'a> Sensor<'a> {
 
     /// The observation the controller receives this period, given the true one. Until the
     /// pipeline has filled, the first observation is repeated (the sensor's first output).
-    pub fn observe(&mut self, truth: Observation<'a>) -> Observation<'a> {
+    pub fn observe<'a>(&mut self, truth: Observation<'a>) -> Observation<'a> {
         let c = &self.cfg;
         let sqrt_dt = CONTROL_DT_S.sqrt();
         let mut noisy = truth;
@@ -467,11 +510,12 @@ impl<'a> Sensor<'a> {
         if self.delay_periods == 0 {
             return noisy;
         }
+        let reading = Reading::of(&noisy);
         if self.pipeline.is_empty() {
             self.pipeline
-                .extend(std::iter::repeat_n(noisy, self.delay_periods));
+                .extend(std::iter::repeat_n(reading, self.delay_periods));
         }
-        self.pipeline.push_back(noisy);
-        self.pipeline.pop_front().unwrap_or(noisy)
+        self.pipeline.push_back(reading);
+        self.pipeline.pop_front().unwrap_or(reading).on(truth.road)
     }
 }

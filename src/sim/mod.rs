@@ -13,7 +13,8 @@ use std::path::PathBuf;
 pub use corners::{CORNERS, UNITS};
 pub(crate) use run::relative_note;
 pub use run::{
-    CONTROL_DT_S, Prepared, RunOutput, body_boxes, check, road_file, run, run_with_progress,
+    CONTROL_DT_S, Prepared, RunOutput, Simulation, body_boxes, check, control_geometry, road_file,
+    run, run_with_progress,
 };
 pub use scenario::{
     DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, resolve_path,

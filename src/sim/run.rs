@@ -1,6 +1,7 @@
 //! The closed loop of one scenario: physics every tick, controllers every 10 ms, one trace
 //! sample per controller tick.
 
+use std::borrow::Borrow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,7 +17,8 @@ use crate::control::speed::{
     LongitudinalParams, SpeedControlConfig, SpeedController, SpeedSchedule,
 };
 use crate::control::{
-    ControlGeometry, CurvatureToSteer, LateralController, Observation, TrackingPoint,
+    ControlGeometry, ControllerInternals, CurvatureToSteer, LateralController, Observation,
+    TrackingPoint,
 };
 use crate::metrics::{ScenarioMetrics, Timing};
 use crate::road::mesh::RoadMesh;
@@ -484,30 +486,430 @@ pub fn run_with_progress(
     interrupt: &AtomicBool,
     mut progress: impl FnMut(f64),
 ) -> Result<RunOutput, SimError> {
-    let scn = &prep.scenario;
-    let road = prep.road.as_ref();
-    let wall = Instant::now();
+    let mut sim = Simulation::new(prep)?;
+    let mut lateral = prep
+        .scenario
+        .controller
+        .build(&sim.geometry(), prep.map.clone())?;
+    sim.drive(lateral.as_mut(), |sim| {
+        let n = sim.samples().len();
+        if n > 0 && n % 100 == 0 {
+            progress(sim.fraction_done());
+        }
+        !interrupt.load(Ordering::Relaxed)
+    })?;
+    Ok(sim.finish())
+}
 
-    let start_station = prep.start_station_m;
-    let start = road.eval(start_station);
+/// The truth at one controller tick, measured by [`Simulation::observe`] and recorded by
+/// [`Simulation::apply`].
+struct Tick {
+    state: VehicleState,
+    time_s: f64,
+    station_m: f64,
+    point: Point3<f64>,
+    /// Course of the tracking point (low-passed sideslip on the body heading).
+    course_rad: f64,
+    /// Heading of the body the tracking point belongs to.
+    body_heading_rad: f64,
+    cte_tracking_m: f64,
+    cte_steer_axle_m: f64,
+    cte_drive_axle_m: f64,
+    cte_hitch_m: Option<f64>,
+    cte_trailer_axle_m: Option<f64>,
+    heading_error_rad: f64,
+    body_corners: Vec<[super::CornerOnPath; 4]>,
+}
+
+/// The closed loop of one scenario, one controller tick at a time, for a controller that lives
+/// outside the loop (Python, another process): [`Self::observe`] then [`Self::apply`] each
+/// 10 ms tick, until `apply` says the run ended, then [`Self::finish`]. `P` is `&Prepared` or
+/// an owning handle such as `Arc<Prepared>`.
+pub struct Simulation<P: Borrow<Prepared>> {
+    prep: P,
+    plant: Plant,
+    speed: SpeedController,
+    tracking_point: TrackingPoint,
+    ticks_per_control: usize,
+    /// (time, station) of the last stall checkpoint.
+    stall_check: (f64, f64),
+    samples: Vec<TraceSample>,
+    events: Vec<Event>,
+    /// Tracking point, steer axle, drive axle, hitch, trailer axle.
+    trackers: [Tracker; 5],
+    corners: super::corners::CornerProbe,
+    sensor: Sensor,
+    /// Steer angle, steer rate, LUT: whether each was saturated at the last tick.
+    saturated: [bool; 3],
+    slip_lp_rad: f64,
+    /// The tick observed and not yet applied.
+    pending: Option<Tick>,
+    ended: bool,
+    interrupted: bool,
+    wall: Instant,
+}
+
+impl<P: Borrow<Prepared>> Simulation<P> {
+    /// A fresh plant at the scenario's start pose, at t = 0.
+    pub fn new(prep: P) -> Result<Self, SimError> {
+        let wall = Instant::now();
+        let p = prep.borrow();
+        let scn = &p.scenario;
+        let start_station = p.start_station_m;
+        let plant = start_plant(p)?;
+        let speed = speed_controller(&p.params)?;
+        Ok(Self {
+            plant,
+            speed,
+            tracking_point: scn.controller.tracking_point(),
+            ticks_per_control: (CONTROL_DT_S / scn.physics.dt_s).round().max(1.0) as usize,
+            stall_check: (0.0, start_station),
+            samples: Vec::new(),
+            events: Vec::new(),
+            trackers: std::array::from_fn(|_| Tracker::new(start_station)),
+            corners: super::corners::CornerProbe::new(&p.params, start_station),
+            sensor: Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed),
+            saturated: [false; 3],
+            slip_lp_rad: 0.0,
+            pending: None,
+            ended: false,
+            interrupted: false,
+            wall,
+            prep,
+        })
+    }
+
+    pub fn prepared(&self) -> &Prepared {
+        self.prep.borrow()
+    }
+
+    /// The geometry the controllers are built with.
+    pub fn geometry(&self) -> ControlGeometry {
+        control_geometry(&self.prepared().params)
+    }
+
+    /// The samples recorded so far, one per applied tick.
+    pub fn samples(&self) -> &[TraceSample] {
+        &self.samples
+    }
+
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Whether the run has ended (end station, duration, no progress, divergence, controller
+    /// failure, interrupt); `observe` and `apply` refuse after it.
+    pub fn ended(&self) -> bool {
+        self.ended
+    }
+
+    /// Fraction of the run done, by station or by `duration_s`, whichever is further.
+    pub fn fraction_done(&self) -> f64 {
+        let prep = self.prepared();
+        let Some(last) = self.samples.last() else {
+            return 0.0;
+        };
+        let by_station =
+            (last.station_m - prep.start_station_m) / (prep.end_station_m - prep.start_station_m);
+        let by_time = prep.scenario.duration_s.map_or(0.0, |d| last.time_s / d);
+        by_station.max(by_time).clamp(0.0, 1.0)
+    }
+
+    fn refuse_if_ended(&self, what: &str) -> Result<(), SimError> {
+        if self.ended {
+            return Err(SimError::Config(format!(
+                "scenario '{}': {what} after the run ended at t = {:.2} s (start a new run)",
+                self.prepared().scenario.name,
+                self.plant.time_s()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Measure the truth at this controller tick and return what the controller sees: the
+    /// tracking point's pose after the scenario's sensing noise and latency.
+    pub fn observe(&mut self) -> Result<Observation<'_>, SimError> {
+        self.refuse_if_ended("observe")?;
+        if self.pending.is_some() {
+            return Err(SimError::Config(format!(
+                "scenario '{}': observe called twice at t = {} s without apply",
+                self.prepared().scenario.name,
+                self.plant.time_s()
+            )));
+        }
+        let tick = self.measure()?;
+        let truth = Observation {
+            time_s: tick.time_s,
+            position: Point2::new(tick.point.x, tick.point.y),
+            heading_rad: tick.course_rad,
+            body_heading_rad: tick.body_heading_rad,
+            speed_mps: tick.state.speed_mps,
+            yaw_rate_radps: tick.state.yaw_rate_radps,
+            steer_measured_rad: tick.state.steer_rad,
+            articulation_rad: tick.state.articulation_rad,
+            road: self.prep.borrow().road.as_ref(),
+        };
+        self.pending = Some(tick);
+        Ok(self.sensor.observe(truth))
+    }
+
+    /// Tracking point, its course, and every point's projection on the path.
+    fn measure(&mut self) -> Result<Tick, SimError> {
+        let prep = self.prep.borrow();
+        let road = prep.road.as_ref();
+        let state = self.plant.state();
+        let (p, body) = tracking_point(&state, &self.tracking_point)?;
+        // docs/design/controller.md §1: the heading of P is the course of P's own velocity
+        // above 2 m/s (the LUT maps the curvature of P's path, so the plan must start along
+        // it); its sideslip against the body is low-passed (`course_filter_s`).
+        let body_heading = body.yaw_rad();
+        let v_p = body.velocity_at(p);
+        let slip = if v_p.xy().norm() > COURSE_MIN_SPEED_MPS {
+            crate::road::wrap_angle(v_p.y.atan2(v_p.x) - body_heading)
+        } else {
+            0.0
+        };
+        self.slip_lp_rad +=
+            (slip - self.slip_lp_rad) * (CONTROL_DT_S / prep.scenario.course_filter_s).min(1.0);
+        let course = body_heading + self.slip_lp_rad;
+        let t = &mut self.trackers;
+        let (station_m, cte_tracking_m, heading_error_rad) = t[0].cte(road, &p, course);
+        let tractor_yaw = state.tractor.yaw_rad();
+        let trailer_yaw = state.trailer.map(|t| t.yaw_rad()).unwrap_or(tractor_yaw);
+        Ok(Tick {
+            time_s: self.plant.time_s(),
+            station_m,
+            point: p,
+            course_rad: course,
+            body_heading_rad: body_heading,
+            cte_tracking_m,
+            cte_steer_axle_m: t[1].cte(road, &state.steer_axle, tractor_yaw).1,
+            cte_drive_axle_m: t[2].cte(road, &state.drive_axle, tractor_yaw).1,
+            cte_hitch_m: state.hitch.map(|h| t[3].cte(road, &h, tractor_yaw).1),
+            cte_trailer_axle_m: state
+                .trailer_axle
+                .map(|a| t[4].cte(road, &a, trailer_yaw).1),
+            heading_error_rad,
+            body_corners: self.corners.sample(road, &state),
+            state,
+        })
+    }
+
+    fn take_pending(&mut self, what: &str) -> Result<Tick, SimError> {
+        self.refuse_if_ended(what)?;
+        self.pending.take().ok_or_else(|| {
+            SimError::Config(format!(
+                "scenario '{}': {what} called at t = {} s before observe",
+                self.prepared().scenario.name,
+                self.plant.time_s()
+            ))
+        })
+    }
+
+    /// Apply the controller's steer command to the observed tick: set the actuator, speed and
+    /// wind commands, record the sample and its events, and advance the physics to the next
+    /// controller tick. Returns whether the run ended.
+    pub fn apply(
+        &mut self,
+        steer_cmd_rad: f64,
+        internals: ControllerInternals,
+        compute_s: f64,
+    ) -> Result<bool, SimError> {
+        let tick = self.take_pending("apply")?;
+        let target_speed_mps = self.command(&tick, steer_cmd_rad)?;
+        self.saturation_events(&tick, &internals);
+        let sample = trace_sample(tick, steer_cmd_rad, target_speed_mps, internals, compute_s);
+        self.samples.push(sample);
+        self.ended = self.reached_end() || self.advance();
+        Ok(self.ended)
+    }
+
+    /// The controller could not give a command at the observed tick: a controller-failure
+    /// event ends the run.
+    pub fn controller_failed(&mut self, message: String) -> Result<(), SimError> {
+        let tick = self.take_pending("controller_failed")?;
+        self.events.push(Event {
+            time_s: tick.time_s,
+            station_m: tick.station_m,
+            kind: EventKind::ControllerFailure,
+            message,
+        });
+        self.ended = true;
+        Ok(())
+    }
+
+    /// Stop the run here; it fails as "interrupted before the end".
+    pub fn interrupt(&mut self) {
+        self.interrupted = true;
+        self.ended = true;
+        self.pending = None;
+    }
+
+    /// Steer, drive/brake and crosswind commands for the coming period; the target speed.
+    fn command(&mut self, tick: &Tick, steer_cmd_rad: f64) -> Result<f64, SimError> {
+        let prep = self.prep.borrow();
+        let (state, station) = (&tick.state, tick.station_m);
+        self.plant.set_steer_command(steer_cmd_rad);
+        let target = prep.speed.target_mps(station);
+        let lon = self.speed.step(
+            target,
+            prep.speed.target_accel_mps2(station),
+            state.speed_mps,
+            prep.road.eval(station).grade,
+            CONTROL_DT_S,
+        );
+        self.plant
+            .set_longitudinal(lon.drive_force_n, lon.brake_force_n);
+        if let Some(wind) = &prep.scenario.disturbances.crosswind {
+            let (tractor, trailer) = wind.loads(&prep.params, state, tick.time_s);
+            self.plant.set_external_loads(tractor, trailer);
+        }
+        Ok(target)
+    }
+
+    /// An event for each saturation channel that became active at this tick.
+    fn saturation_events(&mut self, tick: &Tick, internals: &ControllerInternals) {
+        for (flag, (i, channel)) in [
+            internals.steer_saturated,
+            internals.rate_saturated,
+            internals.lut_saturated,
+        ]
+        .into_iter()
+        .zip([(0, "steer_angle"), (1, "steer_rate"), (2, "lut")])
+        {
+            if flag && !self.saturated[i] {
+                self.events.push(Event {
+                    time_s: tick.time_s,
+                    station_m: tick.station_m,
+                    kind: EventKind::Saturation {
+                        channel: channel.into(),
+                    },
+                    message: format!("{channel} saturation began"),
+                });
+            }
+            self.saturated[i] = flag;
+        }
+    }
+
+    /// End station, duration, time limit or stall at the last sample (the latter two as
+    /// events).
+    fn reached_end(&mut self) -> bool {
+        let Some(last) = self.samples.last() else {
+            return false;
+        };
+        let (time_s, station) = (last.time_s, last.station_m);
+        let prep = self.prep.borrow();
+        let duration = prep.scenario.duration_s.unwrap_or(f64::INFINITY);
+        if station >= prep.end_station_m || time_s >= duration {
+            return true;
+        }
+        if let Some(e) = no_progress(prep, &mut self.stall_check, time_s, station) {
+            self.events.push(e);
+            return true;
+        }
+        false
+    }
+
+    /// Physics up to the next controller tick; true (and a divergence event) when the plant
+    /// diverged.
+    fn advance(&mut self) -> bool {
+        for _ in 0..self.ticks_per_control {
+            if let Err(e) = self.plant.step() {
+                let station = self
+                    .samples
+                    .last()
+                    .map_or(self.prepared().start_station_m, |s| s.station_m);
+                let (body, quantity) = match &e {
+                    crate::vehicle::VehicleError::Diverged { body, quantity, .. } => {
+                        (body.clone(), quantity.clone())
+                    }
+                    _ => ("plant".to_string(), "step".to_string()),
+                };
+                self.events.push(Event {
+                    time_s: self.plant.time_s(),
+                    station_m: station,
+                    kind: EventKind::Divergence { body, quantity },
+                    message: e.to_string(),
+                });
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Run `lateral` to the end of the run. `go_on` is asked before each tick; `false`
+    /// interrupts the run there.
+    pub fn drive(
+        &mut self,
+        lateral: &mut dyn LateralController,
+        mut go_on: impl FnMut(&Self) -> bool,
+    ) -> Result<(), SimError> {
+        while !self.ended {
+            if !go_on(self) {
+                self.interrupt();
+                break;
+            }
+            let obs = self.observe()?;
+            let t0 = Instant::now();
+            let steer = lateral.step(&obs);
+            let compute_s = t0.elapsed().as_secs_f64();
+            match steer {
+                Ok(d) => {
+                    self.apply(d, lateral.internals().clone(), compute_s)?;
+                }
+                Err(e) => {
+                    self.controller_failed(format!("controller '{}' failed: {e}", lateral.name()))?
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The trace, its metrics and failures.
+    pub fn finish(self) -> RunOutput {
+        let prep = self.prep.borrow();
+        let scn = &prep.scenario;
+        let trace = Trace {
+            scenario: scn.name.clone(),
+            sample_dt_s: CONTROL_DT_S,
+            samples: self.samples,
+            events: self.events,
+        };
+        let lanes = scn.metrics.lane_lines(prep.road.as_ref());
+        let metrics = ScenarioMetrics::of(&trace, &scn.metrics, &lanes);
+        let mut failures = crate::metrics::failure_reasons(&trace, metrics.as_ref());
+        if self.interrupted {
+            failures.push("interrupted before the end".into());
+        }
+        let timing = Timing::of(&trace, self.wall.elapsed().as_secs_f64());
+        RunOutput {
+            trace,
+            metrics,
+            timing,
+            failures,
+            interrupted: self.interrupted,
+        }
+    }
+}
+
+/// The plant at the scenario's start: on the road at the start station, offset and turned as
+/// the scenario asks, at the target speed, with its tyre and friction disturbances.
+fn start_plant(prep: &Prepared) -> Result<Plant, SimError> {
+    let scn = &prep.scenario;
+    let start = prep.road.eval(prep.start_station_m);
     let n = start.left_normal();
-    let (sx, sy) = (
-        start.position.x + n.x * scn.initial_offset_m,
-        start.position.y + n.y * scn.initial_offset_m,
-    );
-    let target0 = prep.speed.target_mps(start_station);
     let mut plant = Plant::new(
         &prep.plant_params,
         prep.mesh.colliders()?,
         StartPose {
-            x_m: sx,
-            y_m: sy,
+            x_m: start.position.x + n.x * scn.initial_offset_m,
+            y_m: start.position.y + n.y * scn.initial_offset_m,
             z_m: start.surface_z_at(scn.initial_offset_m),
             yaw_rad: start.heading_rad + scn.initial_heading_offset_rad,
             // On the road's grade and cross-slope, so every axle starts on the surface.
             pitch_rad: start.grade.atan(),
             roll_rad: -start.superelevation.atan(),
-            speed_mps: target0,
+            speed_mps: prep.speed.target_mps(prep.start_station_m),
         },
         &scn.physics,
     )?;
@@ -522,208 +924,52 @@ pub fn run_with_progress(
     if !scn.disturbances.friction_zones.is_empty() {
         plant.set_ground_friction(prep.mesh.friction_field(&scn.disturbances.friction_zones)?);
     }
-    let geom = control_geometry(&prep.params);
-    let mut lateral: Box<dyn LateralController> = scn.controller.build(&geom, prep.map.clone())?;
-    let tp = scn.controller.tracking_point();
-    let mut speed = speed_controller(&prep.params)?;
+    Ok(plant)
+}
 
-    let ticks_per_control = (CONTROL_DT_S / scn.physics.dt_s).round().max(1.0) as usize;
-    let end_station = prep.end_station_m;
-    let duration = scn.duration_s.unwrap_or(f64::INFINITY);
-    let mut stall_check = (0.0, start_station);
-
-    let mut samples = Vec::new();
-    let mut events = Vec::new();
-    let mut trackers: [Tracker; 5] = std::array::from_fn(|_| Tracker::new(start_station));
-    let mut corners = super::corners::CornerProbe::new(&prep.params, start_station);
-    let mut sensor = Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed);
-    let mut saturated = [false; 3];
-    let mut interrupted = false;
-    let mut tick: usize = 0;
-    let mut slip_lp_rad = 0.0_f64;
-    loop {
-        let state = plant.state();
-        if tick % ticks_per_control == 0 {
-            if interrupt.load(Ordering::Relaxed) {
-                interrupted = true;
-                break;
-            }
-            let (p, body) = tracking_point(&state, &tp)?;
-            // docs/design/controller.md §1: the heading of P is the course of P's own velocity
-            // above 2 m/s (the LUT maps the curvature of P's path, so the plan must start along
-            // it); its sideslip against the body is low-passed (`course_filter_s`).
-            let body_heading = body.yaw_rad();
-            let v_p = body.velocity_at(p);
-            let slip = if v_p.xy().norm() > COURSE_MIN_SPEED_MPS {
-                crate::road::wrap_angle(v_p.y.atan2(v_p.x) - body_heading)
-            } else {
-                0.0
-            };
-            slip_lp_rad += (slip - slip_lp_rad) * (CONTROL_DT_S / scn.course_filter_s).min(1.0);
-            let course = body_heading + slip_lp_rad;
-            let (station, cte_tp, heading_error) = trackers[0].cte(road, &p, course);
-            let tractor_yaw = state.tractor.yaw_rad();
-            let (_, cte_sa, _) = trackers[1].cte(road, &state.steer_axle, tractor_yaw);
-            let (_, cte_da, _) = trackers[2].cte(road, &state.drive_axle, tractor_yaw);
-            let trailer_yaw = state.trailer.map(|t| t.yaw_rad()).unwrap_or(tractor_yaw);
-            let cte_hitch = state
-                .hitch
-                .map(|h| trackers[3].cte(road, &h, tractor_yaw).1);
-            let cte_tt = state
-                .trailer_axle
-                .map(|a| trackers[4].cte(road, &a, trailer_yaw).1);
-            let time_s = plant.time_s();
-
-            let obs = sensor.observe(Observation {
-                time_s,
-                position: Point2::new(p.x, p.y),
-                heading_rad: course,
-                body_heading_rad: body_heading,
-                speed_mps: state.speed_mps,
-                yaw_rate_radps: state.yaw_rate_radps,
-                steer_measured_rad: state.steer_rad,
-                articulation_rad: state.articulation_rad,
-                road,
-            });
-            let t0 = Instant::now();
-            let steer = lateral.step(&obs);
-            let compute_s = t0.elapsed().as_secs_f64();
-            let steer_cmd = match steer {
-                Ok(d) => d,
-                Err(e) => {
-                    events.push(Event {
-                        time_s,
-                        station_m: station,
-                        kind: EventKind::ControllerFailure,
-                        message: format!("controller '{}' failed: {e}", lateral.name()),
-                    });
-                    break;
-                }
-            };
-            plant.set_steer_command(steer_cmd);
-            let target = prep.speed.target_mps(station);
-            let lon = speed.step(
-                target,
-                prep.speed.target_accel_mps2(station),
-                state.speed_mps,
-                road.eval(station).grade,
-                CONTROL_DT_S,
-            );
-            plant.set_longitudinal(lon.drive_force_n, lon.brake_force_n);
-            if let Some(wind) = &scn.disturbances.crosswind {
-                let (tractor, trailer) = wind.loads(&prep.params, &state, time_s);
-                plant.set_external_loads(tractor, trailer);
-            }
-
-            let internals = lateral.internals().clone();
-            for (flag, (i, channel)) in [
-                internals.steer_saturated,
-                internals.rate_saturated,
-                internals.lut_saturated,
-            ]
-            .into_iter()
-            .zip([(0, "steer_angle"), (1, "steer_rate"), (2, "lut")])
-            {
-                if flag && !saturated[i] {
-                    events.push(Event {
-                        time_s,
-                        station_m: station,
-                        kind: EventKind::Saturation {
-                            channel: channel.into(),
-                        },
-                        message: format!("{channel} saturation began"),
-                    });
-                }
-                saturated[i] = flag;
-            }
-            samples.push(TraceSample {
-                time_s,
-                station_m: station,
-                tractor: pose(&state.tractor),
-                fifth_wheel: state.fifth_wheel.as_ref().map(pose),
-                trailer: state.trailer.as_ref().map(pose),
-                tracking_point: arr(&p),
-                steer_axle: arr(&state.steer_axle),
-                drive_axle: arr(&state.drive_axle),
-                hitch: state.hitch.as_ref().map(arr),
-                trailer_axle: state.trailer_axle.as_ref().map(arr),
-                cte_tracking_m: cte_tp,
-                cte_steer_axle_m: cte_sa,
-                cte_drive_axle_m: cte_da,
-                cte_hitch_m: cte_hitch,
-                cte_trailer_axle_m: cte_tt,
-                body_corners: corners.sample(road, &state),
-                heading_error_rad: heading_error,
-                steer_cmd_rad: steer_cmd,
-                steer_meas_rad: state.steer_rad,
-                speed_mps: state.speed_mps,
-                target_speed_mps: target,
-                lat_accel_tractor_mps2: state.lat_accel_tractor_mps2,
-                lat_accel_trailer_mps2: state.lat_accel_trailer_mps2,
-                articulation_rad: state.articulation_rad,
-                wheel_contacts: state
-                    .wheels
-                    .iter()
-                    .filter_map(|w| w.contact.as_ref().map(arr))
-                    .collect(),
-                controller: internals,
-                controller_compute_s: compute_s,
-            });
-            if samples.len() % 100 == 0 {
-                let by_station = (station - start_station) / (end_station - start_station);
-                let by_time = if duration.is_finite() {
-                    time_s / duration
-                } else {
-                    0.0
-                };
-                progress(by_station.max(by_time).clamp(0.0, 1.0));
-            }
-            if station >= end_station || time_s >= duration {
-                break;
-            }
-            if let Some(e) = no_progress(prep, &mut stall_check, time_s, station) {
-                events.push(e);
-                break;
-            }
-        }
-        if let Err(e) = plant.step() {
-            let station = samples.last().map_or(start_station, |s| s.station_m);
-            let (body, quantity) = match &e {
-                crate::vehicle::VehicleError::Diverged { body, quantity, .. } => {
-                    (body.clone(), quantity.clone())
-                }
-                _ => ("plant".to_string(), "step".to_string()),
-            };
-            events.push(Event {
-                time_s: plant.time_s(),
-                station_m: station,
-                kind: EventKind::Divergence { body, quantity },
-                message: e.to_string(),
-            });
-            break;
-        }
-        tick += 1;
+/// The trace sample of one applied tick.
+fn trace_sample(
+    tick: Tick,
+    steer_cmd: f64,
+    target: f64,
+    internals: ControllerInternals,
+    compute_s: f64,
+) -> TraceSample {
+    let state = tick.state;
+    let p = tick.point;
+    TraceSample {
+        time_s: tick.time_s,
+        station_m: tick.station_m,
+        tractor: pose(&state.tractor),
+        fifth_wheel: state.fifth_wheel.as_ref().map(pose),
+        trailer: state.trailer.as_ref().map(pose),
+        tracking_point: arr(&p),
+        steer_axle: arr(&state.steer_axle),
+        drive_axle: arr(&state.drive_axle),
+        hitch: state.hitch.as_ref().map(arr),
+        trailer_axle: state.trailer_axle.as_ref().map(arr),
+        cte_tracking_m: tick.cte_tracking_m,
+        cte_steer_axle_m: tick.cte_steer_axle_m,
+        cte_drive_axle_m: tick.cte_drive_axle_m,
+        cte_hitch_m: tick.cte_hitch_m,
+        cte_trailer_axle_m: tick.cte_trailer_axle_m,
+        body_corners: tick.body_corners,
+        heading_error_rad: tick.heading_error_rad,
+        steer_cmd_rad: steer_cmd,
+        steer_meas_rad: state.steer_rad,
+        speed_mps: state.speed_mps,
+        target_speed_mps: target,
+        lat_accel_tractor_mps2: state.lat_accel_tractor_mps2,
+        lat_accel_trailer_mps2: state.lat_accel_trailer_mps2,
+        articulation_rad: state.articulation_rad,
+        wheel_contacts: state
+            .wheels
+            .iter()
+            .filter_map(|w| w.contact.as_ref().map(arr))
+            .collect(),
+        controller: internals,
+        controller_compute_s: compute_s,
     }
-
-    let trace = Trace {
-        scenario: scn.name.clone(),
-        sample_dt_s: CONTROL_DT_S,
-        samples,
-        events,
-    };
-    let metrics = ScenarioMetrics::of(&trace, &scn.metrics, &scn.metrics.lane_lines(road));
-    let mut failures = crate::metrics::failure_reasons(&trace, metrics.as_ref());
-    if interrupted {
-        failures.push("interrupted before the end".into());
-    }
-    let timing = Timing::of(&trace, wall.elapsed().as_secs_f64());
-    Ok(RunOutput {
-        trace,
-        metrics,
-        timing,
-        failures,
-        interrupted,
-    })
 }
 
 /// The time limit or the stall guard, checked once per controller tick: an event when the run
