@@ -64,7 +64,8 @@ class PurePursuit:
 
 def paper_scenario(end_station_m: float = 1400.0) -> dict:
     """The paper's I-5 tractor run (suites/paper.json, i5_shasta_A) with pure pursuit, ended
-    early to keep it short."""
+    early to keep it short, at 60 km/h: the fixed 12 m pure pursuit oscillates off the road at
+    the paper's 89 km/h on this plant (Rust and Python alike)."""
     vehicles = truckbench.data_dir() + "/vehicles"
     return {
         "name": "i5_shasta_A_pure_pursuit",
@@ -73,7 +74,7 @@ def paper_scenario(end_station_m: float = 1400.0) -> dict:
         "controller": {"type": "pure_pursuit"},
         "start_station_m": 600.0,
         "end_station_m": end_station_m,
-        "speed": {"type": "constant", "kmh": 89, "curvature_cap": {"lat_accel_max_mps2": 1.5}},
+        "speed": {"type": "constant", "kmh": 60, "curvature_cap": {"lat_accel_max_mps2": 1.5}},
     }
 
 

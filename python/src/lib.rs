@@ -34,7 +34,7 @@ fn sim_err(e: SimError) -> PyErr {
 }
 
 /// A serde value as the Python object `json.loads` makes of it (dicts, lists, floats).
-fn to_py<'py>(py: Python<'py>, v: &impl Serialize) -> PyResult<Bound<'py, PyAny>> {
+fn to_py<'py>(py: Python<'py>, v: &(impl Serialize + ?Sized)) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (json(v)?,))
 }
 
@@ -236,7 +236,11 @@ impl Observation {
         format!(
             "Observation(time_s={}, x_m={}, y_m={}, heading_rad={}, speed_mps={}, \
              steer_measured_rad={})",
-            self.time_s, self.x_m, self.y_m, self.heading_rad, self.speed_mps,
+            self.time_s,
+            self.x_m,
+            self.y_m,
+            self.heading_rad,
+            self.speed_mps,
             self.steer_measured_rad
         )
     }
@@ -263,7 +267,7 @@ impl RunOutput {
     }
 }
 
-fn json(v: &impl Serialize) -> PyResult<String> {
+fn json(v: &(impl Serialize + ?Sized)) -> PyResult<String> {
     serde_json::to_string(v).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
@@ -359,7 +363,10 @@ impl Simulation {
     }
 
     fn observe(inner: &mut sim::Simulation<Arc<Prepared>>) -> PyResult<Observation> {
-        inner.observe().map(|o| Observation::from(&o)).map_err(sim_err)
+        inner
+            .observe()
+            .map(|o| Observation::from(&o))
+            .map_err(sim_err)
     }
 
     fn running(&mut self) -> PyResult<&mut sim::Simulation<Arc<Prepared>>> {
@@ -512,6 +519,7 @@ impl Simulation {
             )));
         }
         let internals = internals_from(internals)?;
+        self.running()?;
         let Some((obs, at)) = self.last.take() else {
             return Err(TruckbenchError::new_err("call reset() before step()"));
         };

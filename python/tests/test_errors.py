@@ -65,7 +65,7 @@ def test_controller_exception_propagates(sim):
 
 
 def test_non_finite_steer_command_is_a_value_error(sim):
-    with pytest.raises(ValueError, match="steer command nan"):
+    with pytest.raises(ValueError, match="steer command NaN"):
         sim.run(lambda obs: float("nan"))
 
 
