@@ -197,6 +197,7 @@ fn sweep_peak_rss(
         jobs: 2,
         shard: None,
         rerun: crate::record::RerunMode::Off,
+        trace: crate::export::TraceFormat::Off,
         progress: false,
     };
     if !reset_peak_rss() {
@@ -331,6 +332,7 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
             jobs: 2,
             shard: None,
             rerun: crate::record::RerunMode::Save,
+            trace: crate::export::TraceFormat::Off,
             progress: false,
         };
         let t0 = Instant::now();

@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod control;
 pub mod data;
+pub mod export;
 pub mod fsutil;
 pub mod lut;
 pub mod metrics;

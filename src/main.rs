@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use truckbench::export::TraceFormat;
 use truckbench::lut;
 use truckbench::record::RerunMode;
 use truckbench::runner::{self, RunOptions, ShardSpec};
@@ -33,6 +34,10 @@ struct Output {
     /// Rerun recording: save (default, <out>/<scenario>.rrd), spawn, off, or connect=ADDR.
     #[arg(long, default_value = "save")]
     rerun: RerunMode,
+    /// Per-run trace files: csv or parquet (<out>/traces/<run>.csv|.parquet, columns in
+    /// docs/trace-columns.md), or off.
+    #[arg(long, default_value = "off")]
+    trace: TraceFormat,
     /// Parallel scenarios (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -244,6 +249,7 @@ fn main() -> Result<ExitCode> {
                 jobs: 1,
                 shard: None,
                 rerun: output.rerun,
+                trace: output.trace,
                 progress: !output.no_progress,
             };
             Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
@@ -269,6 +275,7 @@ fn main() -> Result<ExitCode> {
                 jobs: jobs(output.jobs),
                 shard: resolved,
                 rerun: output.rerun,
+                trace: output.trace,
                 progress: !output.no_progress,
             };
             Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))

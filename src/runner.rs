@@ -15,6 +15,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use crate::control::ControllerConfig;
 use crate::control::speed::SpeedProfile;
+use crate::export::{self, ExportError, TraceFormat};
 use crate::record::{RecordError, Recorder, RerunMode};
 use crate::report::results::{MergeGaps, RunResult, Status, SuiteResults, TimingSection};
 use crate::report::{self, ReportError};
@@ -29,6 +30,8 @@ pub enum RunnerError {
     Report(#[from] ReportError),
     #[error(transparent)]
     Record(#[from] RecordError),
+    #[error(transparent)]
+    Export(#[from] ExportError),
     #[error("--shard '{0}': expected I/N with 0 ≤ I < N (e.g. 0/4) or auto")]
     Shard(String),
     #[error("--shard auto: {0}")]
@@ -166,6 +169,8 @@ pub struct RunOptions {
     pub jobs: usize,
     pub shard: Option<Shard>,
     pub rerun: RerunMode,
+    /// Per-run trace files (`--trace`), written after each run's results.
+    pub trace: TraceFormat,
     pub progress: bool,
 }
 
@@ -236,6 +241,7 @@ pub fn run_result(prep: &Prepared, out: &RunOutput) -> RunResult {
         failures: out.failures.clone(),
         metrics: out.metrics.clone(),
         events: out.trace.events.clone(),
+        trace_file: None,
     }
 }
 
@@ -488,6 +494,21 @@ impl<'a> CheckedSuite<'a> {
                         })
                     {
                         side_errors.push(e.into());
+                    }
+                }
+                if let Some(file) = opts.trace.relative_path(&prep.scenario.name) {
+                    match export::write_trace(&out.trace, opts.trace, &out_dir.join(&file)) {
+                        // Listed from the next write of results.json on (at the latest the
+                        // final one), so a listed trace file always exists.
+                        Ok(()) => {
+                            if let Ok(mut res) = results.lock()
+                                && let Some(r) =
+                                    res.runs.iter_mut().find(|r| r.name == prep.scenario.name)
+                            {
+                                r.trace_file = Some(file.to_string_lossy().replace('\\', "/"));
+                            }
+                        }
+                        Err(e) => side_errors.push(e.into()),
                     }
                 }
                 if let Err(e) = record(&recordings, &opts.rerun, &out_dir, &prep, &out) {

@@ -54,6 +54,7 @@ fn options(out_dir: &Path) -> RunOptions {
         jobs: 2,
         shard: None,
         rerun: RerunMode::Off,
+        trace: truckbench::export::TraceFormat::Off,
         progress: false,
     }
 }

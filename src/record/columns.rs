@@ -50,6 +50,16 @@ pub const QUANTITIES: &[Quantity] = &[
         step: false,
     },
     Quantity {
+        key: "yaw_rate_radps",
+        title: "Yaw rate per unit, articulation rate [rad/s]",
+        step: false,
+    },
+    Quantity {
+        key: "wheel_load_n",
+        title: "Wheel vertical load [N]",
+        step: false,
+    },
+    Quantity {
         key: "lookahead_m",
         title: "Lookahead distance [m]",
         step: false,
@@ -141,6 +151,21 @@ pub const SERIES: &[Series] = &[
         value: |s| s.trailer.map(|_| s.articulation_rad),
     },
     Series {
+        quantity: "yaw_rate_radps",
+        name: "tractor",
+        value: |s| Some(s.yaw_rate_tractor_radps),
+    },
+    Series {
+        quantity: "yaw_rate_radps",
+        name: "trailer",
+        value: |s| s.yaw_rate_trailer_radps,
+    },
+    Series {
+        quantity: "yaw_rate_radps",
+        name: "articulation",
+        value: |s| s.trailer.map(|_| s.articulation_rate_radps),
+    },
+    Series {
         quantity: "lookahead_m",
         name: "lookahead",
         value: |s| s.controller.lookahead_m,
@@ -164,6 +189,43 @@ fn segment_class_code(class: SegmentClass) -> f64 {
         SegmentClass::Tight => 2.0,
     }
 }
+
+/// Entity group of the per-wheel load series; one series per wheel, named after it.
+const WHEEL_LOAD: &str = "wheel_load_n";
+
+/// A scalar series of one run: the fixed [`SERIES`] and one wheel load per wheel.
+struct RunSeries<'a> {
+    quantity: &'static str,
+    name: String,
+    value: Box<dyn Fn(&TraceSample) -> Option<f64> + 'a>,
+}
+
+/// Every series of `trace`, wheels named from its first sample (all samples list the same).
+fn run_series(trace: &Trace) -> Vec<RunSeries<'static>> {
+    let fixed = SERIES.iter().map(|s| RunSeries {
+        quantity: s.quantity,
+        name: s.name.to_string(),
+        value: Box::new(s.value),
+    });
+    let wheels = trace.samples.first().map_or(&[][..], |s| &s.wheels[..]);
+    let loads = wheels.iter().enumerate().map(|(k, w)| RunSeries {
+        quantity: WHEEL_LOAD,
+        name: w.name.to_string(),
+        value: Box::new(move |s: &TraceSample| s.wheels.get(k).map(|w| w.load_n)),
+    });
+    fixed.chain(loads).collect()
+}
+
+/// Points drawn per pose row: entity name and position getter.
+type PointOf = fn(&TraceSample) -> Option<[f64; 3]>;
+const AXLE_POINTS: [(&str, PointOf); 4] = [
+    ("steer_axle", |s| Some(s.steer_axle)),
+    ("drive_axle", |s| Some(s.drive_axle)),
+    ("hitch", |s| s.hitch),
+    ("trailer_axle", |s| s.trailer_axle),
+];
+const AXLE_POINT_RGB: [u8; 3] = [0, 200, 255];
+const AXLE_POINT_RADIUS_M: f32 = 0.25;
 
 /// The bodies drawn as boxes: entity name, pose getter, box getter.
 type BodyPose = fn(&TraceSample) -> Option<Pose>;
@@ -258,11 +320,10 @@ impl RunWriter<'_> {
 
     fn write_series(&self) -> Result<Vec<LoggedSeries>, RecordError> {
         let mut logged = Vec::new();
+        let all = run_series(self.trace);
         for quantity in QUANTITIES {
-            let series: Vec<&Series> = SERIES
-                .iter()
-                .filter(|s| s.quantity == quantity.key)
-                .collect();
+            let series: Vec<&RunSeries> =
+                all.iter().filter(|s| s.quantity == quantity.key).collect();
             for (k, s) in series.iter().enumerate() {
                 let (rows, values): (Vec<usize>, Vec<f64>) = self
                     .trace
@@ -274,7 +335,7 @@ impl RunWriter<'_> {
                 if rows.is_empty() {
                     continue;
                 }
-                let entity = plot_path(quantity.key, self.run, s.name);
+                let entity = plot_path(quantity.key, self.run, &s.name);
                 let colour = palette(self.run_index * series.len() + k);
                 let name = s.name.replace('_', " ");
                 let mut style = SeriesLines::new()
@@ -380,13 +441,9 @@ impl RunWriter<'_> {
         }
 
         let entity = run_path(self.run, "wheel_contacts");
-        let contacts = rows
-            .iter()
-            .flat_map(|&i| samples[i].wheel_contacts.iter().copied());
-        let lengths: Vec<usize> = rows
-            .iter()
-            .map(|&i| samples[i].wheel_contacts.len())
-            .collect();
+        let contacts_of = |i: usize| samples[i].wheels.iter().filter_map(|w| w.contact);
+        let contacts = rows.iter().flat_map(|&i| contacts_of(i));
+        let lengths: Vec<usize> = rows.iter().map(|&i| contacts_of(i).count()).collect();
         self.static_points_style(&entity, [40, 40, 40], 0.12, None)?;
         self.send(
             &entity,
@@ -407,6 +464,23 @@ impl RunWriter<'_> {
             rows,
             Points3D::new(points).columns_of_unit_batches(),
         )?;
+
+        for (name, point_of) in AXLE_POINTS {
+            let (point_rows, points): (Vec<usize>, Vec<[f32; 3]>) = rows
+                .iter()
+                .filter_map(|&i| point_of(&samples[i]).map(|p| (i, f32x3(p))))
+                .unzip();
+            if point_rows.is_empty() {
+                continue;
+            }
+            let entity = run_path(self.run, name);
+            self.static_points_style(&entity, AXLE_POINT_RGB, AXLE_POINT_RADIUS_M, None)?;
+            self.send(
+                &entity,
+                &point_rows,
+                Points3D::new(points).columns_of_unit_batches(),
+            )?;
+        }
 
         let entity = run_path(self.run, "lookahead_point");
         let lookahead: Vec<Option<[f32; 3]>> = rows

@@ -10,11 +10,13 @@
 //! - `/road/{centreline,lane_edges,mesh}` static geometry, world frame (x east, y north, z up),
 //!   `/road/{provenance,legend}` text;
 //! - `/runs/<run>/{tractor,fifth_wheel,trailer}` boxes with world_from_body transforms,
-//!   `/runs/<run>/{wheel_contacts,tracking_point,lookahead_point,plan,events}`;
+//!   `/runs/<run>/{wheel_contacts,tracking_point,lookahead_point,plan,events}`,
+//!   `/runs/<run>/{steer_axle,drive_axle,hitch,trailer_axle}` points (at the pose rate);
 //! - `/runs/<run>/tractor/chase_camera` and `/runs/<run>/top_view/camera`: the pinholes the
 //!   chase and top views look through (the views track them, so their framing is the file's);
 //! - `/plots/<quantity>/<run>/<series>` scalar series, so one time-series view per quantity
-//!   overlays every run (controller) of the recording.
+//!   overlays every run (controller) of the recording; `/plots/wheel_load_n/<run>/<wheel>` has
+//!   one series per wheel, named as in the trace (`steer_left`, …).
 //!
 //! Timelines: `sim_time` (duration) and `station_mm` (station of the tracking point, integer mm,
 //! since Rerun timelines are integers).

@@ -1123,7 +1123,11 @@ mod tests {
             lat_accel_tractor_mps2: 0.0,
             lat_accel_trailer_mps2: None,
             articulation_rad: 0.0,
-            wheel_contacts: Vec::new(),
+            yaw_rate_tractor_radps: 0.0,
+            yaw_rate_trailer_radps: None,
+            articulation_rate_radps: 0.0,
+            wheels: Vec::new(),
+            crosswind_side_force_n: [None; 2],
             controller: Default::default(),
             controller_compute_s: 0.0,
         }

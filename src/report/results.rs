@@ -57,6 +57,10 @@ pub struct RunResult {
     /// `None` when the run ended before its settling window did.
     pub metrics: Option<ScenarioMetrics>,
     pub events: Vec<Event>,
+    /// The run's per-sample trace (`--trace csv|parquet`), relative to the results directory;
+    /// absent when none was written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace_file: Option<String>,
 }
 
 /// Wall-clock data: varies run to run, so it is kept apart.

@@ -19,7 +19,9 @@ pub use scenario::{
     DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, check_file_name, resolve_path,
     suites_dir,
 };
-pub use trace::{BodyBoxes, Box3, CornerOnPath, Event, EventKind, Pose, Trace, TraceSample};
+pub use trace::{
+    BodyBoxes, Box3, CornerOnPath, Event, EventKind, Pose, Trace, TraceSample, WheelSample,
+};
 
 /// Why a scenario could not be set up or run.
 #[derive(Debug, thiserror::Error)]

@@ -661,11 +661,11 @@ pub fn run_with_progress(
                 lat_accel_tractor_mps2: state.lat_accel_tractor_mps2,
                 lat_accel_trailer_mps2: state.lat_accel_trailer_mps2,
                 articulation_rad: state.articulation_rad,
-                wheel_contacts: state
-                    .wheels
-                    .iter()
-                    .filter_map(|w| w.contact.as_ref().map(arr))
-                    .collect(),
+                yaw_rate_tractor_radps: state.yaw_rate_radps,
+                yaw_rate_trailer_radps: state.trailer_yaw_rate_radps,
+                articulation_rate_radps: state.articulation_rate_radps,
+                wheels: super::trace::wheel_samples(&state),
+                crosswind_side_force_n: super::trace::crosswind_side_forces_n(&plant, &state),
                 controller: internals,
                 controller_compute_s: compute_s,
             });

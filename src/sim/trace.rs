@@ -1,8 +1,13 @@
 //! The per-step trace of one scenario run, sampled at the controller rate.
 
+use std::sync::Arc;
+
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::control::ControllerInternals;
+use crate::vehicle::aero::UnitLoad;
+use crate::vehicle::{Plant, VehicleState};
 
 /// A rigid-body pose, world_from_body.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -61,10 +66,75 @@ pub struct TraceSample {
     pub lat_accel_tractor_mps2: f64,
     pub lat_accel_trailer_mps2: Option<f64>,
     pub articulation_rad: f64,
-    pub wheel_contacts: Vec<[f64; 3]>,
+    pub yaw_rate_tractor_radps: f64,
+    pub yaw_rate_trailer_radps: Option<f64>,
+    /// dΓ/dt; 0 without a trailer, like `articulation_rad`.
+    pub articulation_rate_radps: f64,
+    /// Every wheel position of the plant, tractor axles front to rear, then the trailer's; left
+    /// before right.
+    pub wheels: Vec<WheelSample>,
+    /// Crosswind side force on each unit along its own left axis, units in [`super::UNITS`]
+    /// order; `None` without crosswind (or without that unit).
+    pub crosswind_side_force_n: [Option<f64>; 2],
     pub controller: ControllerInternals,
     /// Wall time of the controller step; a timing field, kept out of deterministic results.
     pub controller_compute_s: f64,
+}
+
+/// One wheel position (duals lumped) at a sample; tyre quantities in its contact frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WheelSample {
+    /// `<axle>_<side>`, e.g. `steer_left`, `trailer_right` (see [`crate::vehicle::WheelState`]).
+    #[serde(serialize_with = "serialize_str")]
+    pub name: Arc<str>,
+    /// Contact point on the ground; `None` when airborne.
+    pub contact: Option<[f64; 3]>,
+    pub load_n: f64,
+    /// + when the contact patch slides left.
+    pub slip_angle_rad: f64,
+    pub slip_ratio: f64,
+    /// Along the wheel heading.
+    pub force_long_n: f64,
+    /// + left.
+    pub force_lat_n: f64,
+    /// Ground friction under the wheel; `None` when airborne.
+    pub friction_mu: Option<f64>,
+}
+
+/// Serialises a shared name as a string (serde's `rc` feature would rebuild every dependent).
+fn serialize_str<S: serde::Serializer>(name: &Arc<str>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(name)
+}
+
+/// The wheels of a plant read-out as trace samples.
+pub(super) fn wheel_samples(state: &VehicleState) -> Vec<WheelSample> {
+    state
+        .wheels
+        .iter()
+        .map(|w| WheelSample {
+            name: w.name.clone(),
+            contact: w.contact.map(|p| [p.x, p.y, p.z]),
+            load_n: w.load_n,
+            slip_angle_rad: w.slip_angle_rad,
+            slip_ratio: w.slip_ratio,
+            force_long_n: w.force_long_n,
+            force_lat_n: w.force_lat_n,
+            friction_mu: w.contact.map(|_| w.friction_mu),
+        })
+        .collect()
+}
+
+/// The plant's external loads (crosswind) as side forces along each unit's left axis.
+pub(super) fn crosswind_side_forces_n(plant: &Plant, state: &VehicleState) -> [Option<f64>; 2] {
+    let side = |load: Option<UnitLoad>, body: Option<&crate::vehicle::BodyState>| {
+        let (load, body) = (load?, body?);
+        Some(load.force_world_n.dot(&(body.rotation * Vector3::y())))
+    };
+    let [tractor, trailer] = plant.external_loads();
+    [
+        side(tractor, Some(&state.tractor)),
+        side(trailer, state.trailer.as_ref()),
+    ]
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -4,6 +4,8 @@
 //! `reset_torques` → one ray per wheel position → suspension, tyre and wheel-spin update →
 //! `add_force_at_point` → aero drag → `step()` → divergence check.
 
+use std::sync::Arc;
+
 use nalgebra::{Point3, Quaternion, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -111,7 +113,7 @@ enum Unit {
 /// Per-wheel-position model and state.
 #[derive(Debug, Clone)]
 struct Wheel {
-    name: String,
+    name: Arc<str>,
     unit: Unit,
     /// Ray origin in body coordinates (above the static wheel centre).
     hard_point: Vector,
@@ -430,6 +432,11 @@ impl Plant {
         self.external = [tractor, trailer];
     }
 
+    /// The external loads applied now, (tractor, trailer): what the trace reports as crosswind.
+    pub fn external_loads(&self) -> [Option<UnitLoad>; 2] {
+        self.external
+    }
+
     pub fn time_s(&self) -> f64 {
         self.time_s
     }
@@ -578,6 +585,7 @@ impl Plant {
                     slip_ratio: 0.0,
                     slip_angle_rad: 0.0,
                     compression_m: w.compression_m,
+                    friction_mu: 0.0,
                     name: w.name.clone(),
                 };
                 continue;
@@ -645,6 +653,7 @@ impl Plant {
                 force_long_n: fx,
                 force_lat_n: w.force_lat_n,
                 compression_m: w.compression_m,
+                friction_mu: c.mu,
             };
         }
 
@@ -832,12 +841,13 @@ impl Plant {
         let fifth_wheel = self.plate.map(|h| self.body_state(h));
         let trailer = self.trailer.map(|h| self.body_state(h));
         let tr = self.params.trailer.as_ref();
-        let articulation_rad = match (&fifth_wheel, &trailer) {
+        let (articulation_rad, articulation_rate_radps) = match (&fifth_wheel, &trailer) {
             (Some(p), Some(b)) => {
                 let v = p.rotation.inverse() * (b.rotation * Vector3::x());
-                -v.y.atan2(v.x)
+                let rate = (p.angvel_radps - b.angvel_radps).dot(&(p.rotation * Vector3::z()));
+                (-v.y.atan2(v.x), rate)
             }
-            _ => 0.0,
+            _ => (0.0, 0.0),
         };
         let fwd = tractor.rotation * Vector3::x();
         VehicleState {
@@ -855,7 +865,9 @@ impl Plant {
             steer_rad: self.steering.angle_rad(),
             handwheel_rad: self.steering.angle_rad() * t.steering.ratio,
             speed_mps: tractor.linvel_mps.dot(&fwd),
-            yaw_rate_radps: tractor.angvel_radps.dot(&(tractor.rotation * Vector3::z())),
+            yaw_rate_radps: yaw_rate_radps(&tractor),
+            trailer_yaw_rate_radps: trailer.as_ref().map(yaw_rate_radps),
+            articulation_rate_radps,
             lat_accel_tractor_mps2: self.lat_accel[0],
             lat_accel_trailer_mps2: self.trailer.map(|_| self.lat_accel[1]),
             wheels: self.wheels.iter().map(|w| w.out.clone()).collect(),
@@ -864,6 +876,11 @@ impl Plant {
             trailer,
         }
     }
+}
+
+/// A body's yaw rate: its angular velocity about its own z axis [rad/s].
+fn yaw_rate_radps(b: &BodyState) -> f64 {
+    b.angvel_radps.dot(&(b.rotation * Vector3::z()))
 }
 
 /// Append the two wheel positions of one axle centred at `centre` (body frame, ground level),
@@ -891,8 +908,9 @@ fn add_axle(
     let static_length_m = a.tyre.radius_m + a.bump_travel_m + 0.2;
     let first = wheels.len();
     for (side, label) in [(1.0, "left"), (-1.0, "right")] {
+        let wheel_name: Arc<str> = format!("{name}_{label}").into();
         wheels.push(Wheel {
-            name: format!("{name}_{label}"),
+            name: wheel_name.clone(),
             unit,
             hard_point: centre + Vector::new(0.0, side * 0.5 * a.track_m, static_length_m),
             static_length_m,
@@ -917,7 +935,7 @@ fn add_axle(
             prev_compression_m: None,
             cached_ground: None,
             out: WheelState {
-                name: format!("{name}_{label}"),
+                name: wheel_name,
                 contact: None,
                 load_n: 0.0,
                 slip_ratio: 0.0,
@@ -925,6 +943,7 @@ fn add_axle(
                 force_long_n: 0.0,
                 force_lat_n: 0.0,
                 compression_m: 0.0,
+                friction_mu: 0.0,
             },
         });
     }

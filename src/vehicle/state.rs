@@ -1,5 +1,7 @@
 //! Plant read-out types: nalgebra, world frame, z up (docs/design/vehicle-physics.md §0).
 
+use std::sync::Arc;
+
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 /// Pose and velocity of one body. The body origin is the unit's reference point (tractor: steer-axle
@@ -37,8 +39,9 @@ impl BodyState {
 /// One wheel position (duals lumped into one equivalent wheel).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelState {
-    /// e.g. "steer_left", "drive_right", "trailer_left".
-    pub name: String,
+    /// `<axle>_<side>`: the axle's role in the vehicle file (`steer`, `drive`, `trailer`) and
+    /// `left`/`right`, e.g. "steer_left", "trailer_right". Shared, so a read-out copies no text.
+    pub name: Arc<str>,
     /// Contact point on the ground, `None` when the ray finds no ground within the travel.
     pub contact: Option<Point3<f64>>,
     /// Normal load [N].
@@ -53,6 +56,9 @@ pub struct WheelState {
     pub force_lat_n: f64,
     /// Suspension compression from the static ride height [m].
     pub compression_m: f64,
+    /// Friction coefficient of the ground triangle under the wheel (friction zones, μ-split);
+    /// 0 when airborne.
+    pub friction_mu: f64,
 }
 
 /// Everything the sim, controllers and metrics read from the plant.
@@ -81,6 +87,11 @@ pub struct VehicleState {
     pub speed_mps: f64,
     /// Tractor yaw rate about its body z axis [rad/s].
     pub yaw_rate_radps: f64,
+    /// Trailer yaw rate about its body z axis [rad/s].
+    pub trailer_yaw_rate_radps: Option<f64>,
+    /// dΓ/dt: plate minus trailer angular velocity about the plate normal [rad/s]; 0 without a
+    /// trailer, like `articulation_rad`.
+    pub articulation_rate_radps: f64,
     /// Body-frame lateral (y) kinematic acceleration of the tractor CG, from the CG velocity
     /// difference over the last step (gravity excluded) [m/s²].
     pub lat_accel_tractor_mps2: f64,

@@ -118,7 +118,11 @@ pub fn synthetic_trace(road: &Road, speed_mps: f64, with_trailer: bool) -> Trace
                 lat_accel_tractor_mps2: a_y + 0.2 * (0.9 * t).cos(),
                 lat_accel_trailer_mps2: with_trailer.then(|| a_y + 0.4 * (0.9 * t).cos()),
                 articulation_rad: 0.04,
-                wheel_contacts: Vec::new(),
+                yaw_rate_tractor_radps: 0.0,
+                yaw_rate_trailer_radps: None,
+                articulation_rate_radps: 0.0,
+                wheels: Vec::new(),
+                crosswind_side_force_n: [None; 2],
                 controller: ControllerInternals::default(),
                 controller_compute_s: 1e-5,
             }

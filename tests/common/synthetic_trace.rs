@@ -5,7 +5,7 @@
 
 use truckbench::control::{ControllerInternals, SegmentClass};
 use truckbench::road::{Centreline, Node, Provenance, Road};
-use truckbench::sim::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample};
+use truckbench::sim::{BodyBoxes, Box3, Event, EventKind, Pose, Trace, TraceSample, WheelSample};
 
 pub const SAMPLE_DT_S: f64 = 0.01;
 pub const SPEED_MPS: f64 = 20.8;
@@ -122,9 +122,32 @@ pub fn trace(road: &Road, samples: usize, trailer: bool) -> Trace {
                 lat_accel_tractor_mps2: 1.4 + 0.1 * t.sin(),
                 lat_accel_trailer_mps2: trailer.then_some(1.3 + 0.1 * t.sin()),
                 articulation_rad: if trailer { 0.01 } else { 0.0 },
-                wheel_contacts: (0..WHEELS)
-                    .map(|w| on_road(road, s - w as f64, if w % 2 == 0 { 1.0 } else { -1.0 }, 0.0))
+                yaw_rate_tractor_radps: SPEED_MPS / 400.0,
+                yaw_rate_trailer_radps: trailer.then_some(SPEED_MPS / 410.0),
+                articulation_rate_radps: if trailer { 0.001 * t.cos() } else { 0.0 },
+                wheels: (0..WHEELS)
+                    .map(|w| WheelSample {
+                        name: format!(
+                            "axle{}_{}",
+                            w / 2,
+                            if w % 2 == 0 { "left" } else { "right" }
+                        )
+                        .into(),
+                        contact: Some(on_road(
+                            road,
+                            s - w as f64,
+                            if w % 2 == 0 { 1.0 } else { -1.0 },
+                            0.0,
+                        )),
+                        load_n: 40_000.0 + 1_000.0 * (t + w as f64).sin(),
+                        slip_angle_rad: 0.01,
+                        slip_ratio: 0.001,
+                        force_long_n: 500.0,
+                        force_lat_n: 4_000.0,
+                        friction_mu: Some(0.8),
+                    })
                     .collect(),
+                crosswind_side_force_n: [Some(1_000.0), trailer.then_some(3_000.0)],
                 controller: ControllerInternals {
                     lookahead_m: Some(lookahead),
                     lookahead_point: Some({
