@@ -397,7 +397,8 @@ pub fn markdown() -> String {
          `drive_left`, `drive_right`, and with a trailer `trailer_left`, `trailer_right`. Duals \
          are lumped into one wheel.\n\
          - Tyre forces and slips are in the wheel's contact frame (x along the wheel heading, y \
-         left).\n\n\
+         left). The first row (t = 0) is read before the first physics step, so its tyre \
+         quantities are 0.\n\n\
          | column | kind | meaning |\n|---|---|---|\n",
     );
     for col in columns(&[WHEEL_PLACEHOLDER.into()]) {

@@ -19,7 +19,7 @@ pub const TRACES_DIR: &str = "traces";
 /// What went wrong writing a trace, naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
-    #[error("--trace '{0}': expected csv, parquet or off")]
+    #[error("'{0}' is not a trace format: expected csv, parquet or off")]
     InvalidFormat(String),
     #[error("{path}: cannot write the trace: {source}")]
     Io {
