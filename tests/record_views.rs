@@ -99,7 +99,17 @@ fn a_single_run_records_its_cameras_points_and_short_legend_names() {
     let count = |suffix: &str| bp.iter().filter(|e| e.ends_with(suffix)).count();
     assert_eq!(count("/EyeControls3D"), 2, "{bp:?}");
     assert_eq!(count("/LineGrid3D"), 2, "{bp:?}");
-    assert_eq!(count("/TimeAxis"), 8, "{bp:?}");
+    assert_eq!(count("/TimeAxis"), 10, "{bp:?}");
+    // Axle and hitch positions as points, yaw rates and wheel loads as series.
+    for entity in [
+        "/runs/clothoid/steer_axle",
+        "/runs/clothoid/hitch",
+        "/runs/clothoid/trailer_axle",
+        "/plots/yaw_rate_radps/clothoid/trailer",
+        "/plots/wheel_load_n/clothoid/axle0_left",
+    ] {
+        assert!(sim_time_rows(&contents, entity) > 0, "{entity}");
+    }
     assert!(contents.rows("/road/legend").is_some());
     std::fs::remove_dir_all(&dir).unwrap();
 }
