@@ -143,6 +143,7 @@ fn options(dir: &Path) -> RunOptions {
         shard: None,
         rerun: truckbench::record::RerunMode::Off,
         progress: false,
+        trace: truckbench::export::TraceFormat::Off,
     }
 }
 

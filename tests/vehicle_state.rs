@@ -36,7 +36,7 @@ fn state_places_axles_hitch_and_trailer_points_from_the_geometry() {
     close(s.tractor_centreline_point(2.0), back(2.0, 0.0));
     assert!((s.tractor.yaw_rad() - yaw).abs() < 1e-12);
     assert!((s.speed_mps - 10.0).abs() < 1e-9);
-    let names: Vec<_> = s.wheels.iter().map(|w| w.name.as_str()).collect();
+    let names: Vec<_> = s.wheels.iter().map(|w| &*w.name).collect();
     assert_eq!(
         names,
         [

@@ -61,6 +61,10 @@ pub struct RunResult {
     /// absent when the scenario was not swept.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<crate::sim::SweepPoint>,
+    /// The run's per-sample trace (`--trace csv|parquet`), relative to the results directory;
+    /// absent when none was written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace_file: Option<String>,
 }
 
 /// Wall-clock data: varies run to run, so it is kept apart.

@@ -718,7 +718,16 @@ impl<P: Borrow<Prepared>> Simulation<P> {
         let tick = self.take_pending("apply")?;
         let target_speed_mps = self.command(&tick, steer_cmd_rad)?;
         self.saturation_events(&tick, &internals);
-        let sample = trace_sample(tick, steer_cmd_rad, target_speed_mps, internals, compute_s);
+        // After `command`, so the wind loads are this tick's.
+        let wind_n = super::trace::crosswind_side_forces_n(&self.plant, &tick.state);
+        let sample = trace_sample(
+            tick,
+            steer_cmd_rad,
+            target_speed_mps,
+            wind_n,
+            internals,
+            compute_s,
+        );
         self.samples.push(sample);
         self.ended = self.reached_end() || self.advance();
         Ok(self.ended)
@@ -932,6 +941,7 @@ fn trace_sample(
     tick: Tick,
     steer_cmd: f64,
     target: f64,
+    crosswind_side_force_n: [Option<f64>; 2],
     internals: ControllerInternals,
     compute_s: f64,
 ) -> TraceSample {
@@ -962,11 +972,11 @@ fn trace_sample(
         lat_accel_tractor_mps2: state.lat_accel_tractor_mps2,
         lat_accel_trailer_mps2: state.lat_accel_trailer_mps2,
         articulation_rad: state.articulation_rad,
-        wheel_contacts: state
-            .wheels
-            .iter()
-            .filter_map(|w| w.contact.as_ref().map(arr))
-            .collect(),
+        yaw_rate_tractor_radps: state.yaw_rate_radps,
+        yaw_rate_trailer_radps: state.trailer_yaw_rate_radps,
+        articulation_rate_radps: state.articulation_rate_radps,
+        wheels: super::trace::wheel_samples(&state),
+        crosswind_side_force_n,
         controller: internals,
         controller_compute_s: compute_s,
     }
