@@ -68,7 +68,11 @@ fn assert_reproduces_pure_pursuit(command: Value, dir: &Path) {
     let s = suite(
         dir,
         &[
-            ("in_process", json!({"type": "pure_pursuit"})),
+            // The fixed 12 m lookahead the examples implement (the default schedules it).
+            (
+                "in_process",
+                json!({"type": "pure_pursuit", "lookahead_m": 12.0, "lookahead_time_s": 0.0}),
+            ),
             ("external", external),
         ],
     );

@@ -71,7 +71,9 @@ def paper_scenario(end_station_m: float = 1400.0) -> dict:
         "name": "i5_shasta_A_pure_pursuit",
         "road": "i5_shasta_lake",
         "vehicle": f"{vehicles}/tractor_4x2.json",
-        "controller": {"type": "pure_pursuit"},
+        # lookahead_time_s 0: the fixed lookahead this example implements (the Rust default
+        # schedules the lookahead with speed).
+        "controller": {"type": "pure_pursuit", "lookahead_m": 12.0, "lookahead_time_s": 0.0},
         "start_station_m": 600.0,
         "end_station_m": end_station_m,
         "speed": {"type": "constant", "kmh": 60, "curvature_cap": {"lat_accel_max_mps2": 1.5}},

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 # Lists whose length varies from sample to sample: no fixed columns.
-_VARIABLE = {"wheel_contacts", "controller.plan", "controller.rejected"}
+_VARIABLE = {"controller.plan", "controller.rejected"}
 _AXES = "xyzw"
 
 
