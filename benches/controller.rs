@@ -1,7 +1,7 @@
 //! Per-step cost of every lateral controller on a kinematic loop over a winding road.
 //! Prints p50/p99 of individually timed steps, then lets criterion measure the mean.
 
-#[path = "../tests/support/mod.rs"]
+#[path = "../tests/integration/support/mod.rs"]
 mod support;
 
 use std::hint::black_box;

@@ -2,7 +2,7 @@
 //! the runner waits for before the next scenario) and `log_run` + `finish` (until the file is
 //! complete). Compare with the few seconds of simulation such a run costs.
 
-#[path = "../tests/common/synthetic_trace.rs"]
+#[path = "../tests/integration/common/synthetic_trace.rs"]
 mod synthetic_trace;
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -2,7 +2,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-#[path = "../tests/common/plot_fixture.rs"]
+#[path = "../tests/integration/common/plot_fixture.rs"]
 mod plot_fixture;
 
 fn bench_plot_run(c: &mut Criterion) {

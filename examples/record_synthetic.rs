@@ -2,7 +2,7 @@
 //! trailer), for looking at the layout in the viewer or for `scripts/check_recording.py`
 //! without running a simulation: `cargo run --release --example record_synthetic -- OUT_DIR`.
 
-#[path = "../tests/common/synthetic_trace.rs"]
+#[path = "../tests/integration/common/synthetic_trace.rs"]
 mod synthetic_trace;
 
 use std::path::PathBuf;

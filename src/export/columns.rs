@@ -381,7 +381,7 @@ pub fn markdown() -> String {
     let mut out = String::from(
         "# Trace columns\n\n\
          Generated from the column list in `src/export/columns.rs` (a test fails when this file \
-         is stale; regenerate with `TRUCKBENCH_BLESS=1 cargo test --release --test \
+         is stale; regenerate with `TRUCKBENCH_BLESS=1 cargo test --release --test integration \
          trace_export`).\n\n\
          `--trace csv|parquet` on `truckbench run` and `truckbench suite` writes one file per \
          run, `<out>/traces/<run>.csv` or `.parquet`, one row per controller tick (100 Hz); \

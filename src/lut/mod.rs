@@ -15,7 +15,7 @@
 //!
 //! (default grid and procedure; the output defaults to the vehicle path with `.lut.json`). Each
 //! table carries the SHA-256 of its vehicle file; loading it against a changed file is refused.
-//! `tests/lut_honesty.rs` rebuilds cells of the committed tables and fails when the physics has
+//! `tests/integration/lut_honesty.rs` rebuilds cells of the committed tables and fails when the physics has
 //! moved, so a stale table cannot pass CI.
 
 mod build;

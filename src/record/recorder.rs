@@ -24,7 +24,7 @@ use crate::sim::{BodyBoxes, Trace};
 pub const POSE_RATE_HZ: f64 = 50.0;
 /// Rate of the plan (clothoid) strips, the biggest per-row payload (tens of points each).
 /// Measured on a 46,000-sample run with 40-point plans: 29.2 MB at 10 Hz, 31.5 MB at 20 Hz
-/// (tests/record_size.rs), so 20 Hz costs little against the 100 MB budget.
+/// (tests/integration/record_size.rs), so 20 Hz costs little against the 100 MB budget.
 pub const PLAN_RATE_HZ: f64 = 20.0;
 
 /// Centreline and lane edges are sampled at least this densely (the 5 m survey spacing would

@@ -11,8 +11,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::ReportError;
-use super::markdown::{Published, PublishedPoint, comparisons, metric, tracking_point_distance_m};
 use super::plots::{BarGroup, StudyPoint, StudySeries};
+use super::published::{Published, PublishedPoint, comparisons, metric, tracking_point_distance_m};
 use super::results::{RunResult, Status, SuiteResults};
 
 /// Directory of the plots, relative to the output directory (report.md links are relative).

@@ -6,234 +6,15 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use serde::Deserialize;
-
 use super::ReportError;
 use super::figures::{Figure, PLOTS_DIR, SuiteFigures};
+use super::published::{Published, PublishedPoint, comparisons, metric, tracking_point_distance_m};
 use super::results::{RunResult, Status, SuiteResults};
-use crate::control::TrackingPoint;
-use crate::metrics::{CteMetrics, ScenarioMetrics, Stats};
+use super::robustness;
 use crate::units::KMH_PER_MPS;
-
-/// The published figures (`published.json` in the data directory, [`crate::data`]): rows,
-/// bounds and ratios, each keyed by an ID of docs/design/published-results.md.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Published {
-    pub source: String,
-    pub metric: String,
-    pub rows: Vec<PublishedRow>,
-    pub bounds: Vec<PublishedBound>,
-    /// The roads of the ratio table's columns, in order.
-    pub ratio_roads: Vec<RatioRoad>,
-    pub ratios: Vec<PublishedRatio>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PublishedRow {
-    pub id: String,
-    pub road: String,
-    pub vehicle: String,
-    pub point: PublishedPoint,
-    pub rms_cte_m: f64,
-}
-
-/// A CTE reporting point of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-pub enum PublishedPoint {
-    /// Steer-axle centre.
-    SA,
-    /// Tractor drive-axle centre.
-    TR,
-    /// Trailer-axle centre.
-    TT,
-}
-
-impl PublishedPoint {
-    pub fn code(self) -> &'static str {
-        match self {
-            Self::SA => "SA",
-            Self::TR => "TR",
-            Self::TT => "TT",
-        }
-    }
-
-    /// This point's CTE statistics; `None` for the trailer axle of a tractor alone.
-    pub fn stats(self, cte: &CteMetrics) -> Option<Stats> {
-        match self {
-            Self::SA => Some(cte.steer_axle),
-            Self::TR => Some(cte.drive_axle),
-            Self::TT => cte.trailer_axle,
-        }
-    }
-
-    /// RMS CTE of this point in a run.
-    pub fn rms_m(self, run: &RunResult) -> Option<f64> {
-        metric(run, |m| Some(self.stats(&m.cte_m)?.rms))
-    }
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PublishedBound {
-    pub id: String,
-    pub road: String,
-    pub vehicle: String,
-    pub quantity: BoundQuantity,
-    pub paper: String,
-    #[serde(default)]
-    pub limit: Option<f64>,
-    #[serde(default)]
-    pub target: Option<f64>,
-}
-
-/// What a published bound limits.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BoundQuantity {
-    TrailerAxleCteMaxAbsM,
-    /// The larger of the tractor's and the trailer's peak lateral acceleration.
-    LatAccelMaxAbsG,
-    MeanSpeedKmh,
-    MaxSpeedKmh,
-}
-
-impl BoundQuantity {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::TrailerAxleCteMaxAbsM => "trailer_axle_cte_max_abs_m",
-            Self::LatAccelMaxAbsG => "lat_accel_max_abs_g",
-            Self::MeanSpeedKmh => "mean_speed_kmh",
-            Self::MaxSpeedKmh => "max_speed_kmh",
-        }
-    }
-
-    /// The simulated value of this quantity in a run.
-    pub fn of(self, run: &RunResult) -> Option<f64> {
-        metric(run, |m| match self {
-            Self::TrailerAxleCteMaxAbsM => Some(m.cte_m.trailer_axle?.max_abs),
-            Self::LatAccelMaxAbsG => {
-                let t = m.lat_accel_tractor_g.max_abs;
-                Some(m.lat_accel_trailer_g.map_or(t, |tr| t.max(tr.max_abs)))
-            }
-            Self::MeanSpeedKmh => Some(m.speed_mps.mean * KMH_PER_MPS),
-            Self::MaxSpeedKmh => Some(m.speed_mps.max * KMH_PER_MPS),
-        })
-    }
-}
-
-/// A column of the ratio table.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RatioRoad {
-    pub road: String,
-    /// Column heading, e.g. `I-5`.
-    pub label: String,
-}
-
-/// A ratio of two RMS CTEs derived from the paper's rows.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PublishedRatio {
-    pub id: String,
-    pub label: String,
-    pub numerator: RatioTerm,
-    pub denominator: RatioTerm,
-    /// The paper's ratio per road of [`Published::ratio_roads`].
-    pub paper: BTreeMap<String, f64>,
-    /// Decimals printed.
-    pub digits: usize,
-}
-
-/// One side of a ratio: the RMS CTE of a point of the paper run of a vehicle.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RatioTerm {
-    pub vehicle: VehicleCode,
-    pub point: PublishedPoint,
-}
-
-/// Paper vehicle code.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-pub enum VehicleCode {
-    /// Tractor alone.
-    A,
-    /// Tractor-semitrailer.
-    B,
-}
-
-impl VehicleCode {
-    fn code(self) -> &'static str {
-        match self {
-            Self::A => "A",
-            Self::B => "B",
-        }
-    }
-}
-
-impl PublishedRatio {
-    /// The simulated ratio on `road`: `None` when either paper run is missing.
-    pub fn simulated(&self, runs: &[RunResult], road: &str) -> Option<f64> {
-        let term = |t: RatioTerm| t.point.rms_m(paper_run(runs, road, t.vehicle.code())?);
-        Some(term(self.numerator)? / term(self.denominator)?)
-    }
-}
-
-impl Published {
-    pub fn shipped() -> Result<Self, ReportError> {
-        let path = crate::data::root()?.join("published.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Io {
-            path: path.clone(),
-            source: e,
-        })?;
-        serde_json::from_str(&text).map_err(|e| ReportError::Parse { path, source: e })
-    }
-}
-
-/// A metric of a run read by `f`; `None` when the run has no metrics or `f` finds none (a
-/// trailer figure of a tractor alone).
-pub(crate) fn metric(
-    run: &RunResult,
-    f: impl FnOnce(&ScenarioMetrics) -> Option<f64>,
-) -> Option<f64> {
-    run.metrics.as_ref().and_then(f)
-}
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |x| format!("{x:.digits$}"))
-}
-
-/// The run that reproduces a published row: tagged `paper`, same road and vehicle.
-pub fn paper_run<'a>(runs: &'a [RunResult], road: &str, vehicle: &str) -> Option<&'a RunResult> {
-    runs.iter().find(|r| {
-        r.tags.iter().any(|t| t == "paper")
-            && r.road == road
-            && (vehicle == "*" || r.vehicle_code == vehicle)
-    })
-}
-
-/// One row of the published-vs-simulated comparison.
-pub struct Comparison<'a> {
-    pub row: &'a PublishedRow,
-    pub run: Option<&'a RunResult>,
-    pub simulated: Option<f64>,
-}
-
-pub fn comparisons<'a>(res: &'a SuiteResults, published: &'a Published) -> Vec<Comparison<'a>> {
-    published
-        .rows
-        .iter()
-        .map(|row| {
-            let run = paper_run(&res.runs, &row.road, &row.vehicle);
-            let simulated = run.and_then(|r| row.point.rms_m(r));
-            Comparison {
-                row,
-                run,
-                simulated,
-            }
-        })
-        .collect()
 }
 
 const CAVEATS: &str = "Caveats: (1) the roads are not the paper's TruckSim roads: each road's real, synthetic and \
@@ -313,7 +94,7 @@ pub fn render(
         .map_err(w)?;
     }
     if res.report.robustness {
-        super::robustness::section(&mut md, res, &figures.envelopes).map_err(w)?;
+        robustness_section(&mut md, res, &figures.envelopes).map_err(w)?;
     }
     metrics_section(&mut md, res).map_err(w)?;
     run_plots_section(&mut md, &figures.runs).map_err(w)?;
@@ -484,17 +265,6 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
         }
     }
     writeln!(md)
-}
-
-/// Tracking-point distance behind the steer axle of a run, if it tracks a tractor-centreline point.
-pub fn tracking_point_distance_m(r: &RunResult) -> Option<f64> {
-    match r.tracking_point {
-        TrackingPoint::SteerAxle => Some(0.0),
-        TrackingPoint::Centreline {
-            behind_steer_axle_m,
-        } => Some(behind_steer_axle_m),
-        _ => None,
-    }
 }
 
 fn study_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
@@ -668,4 +438,85 @@ fn attribution_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result 
         }
     }
     writeln!(md)
+}
+
+/// Pass rate per controller and disturbance kind, the worst run of each kind, and the envelopes.
+fn robustness_section(
+    md: &mut String,
+    res: &SuiteResults,
+    envelopes: &[(String, Figure)],
+) -> std::fmt::Result {
+    let runs: Vec<(&str, &RunResult)> = res
+        .runs
+        .iter()
+        .filter(|r| r.tags.iter().any(|t| t == "robustness"))
+        .filter_map(|r| robustness::kind(r).map(|k| (k, r)))
+        .collect();
+    if runs.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        md,
+        "## Robustness: pass rate (runs with no body corner beyond the lane edge)\n"
+    )?;
+    let mut rate: BTreeMap<(&str, &str), (usize, usize)> = BTreeMap::new();
+    for (k, r) in &runs {
+        let e = rate.entry((r.controller.as_str(), k)).or_default();
+        e.1 += 1;
+        if r.status == Status::Passed {
+            e.0 += 1;
+        }
+    }
+    writeln!(md, "| controller | disturbance | passed | runs |")?;
+    writeln!(md, "|---|---|---|---|")?;
+    for ((c, k), (p, n)) in &rate {
+        writeln!(md, "| {c} | {k} | {p} | {n} |")?;
+    }
+    writeln!(md, "\n## Robustness: worst run per disturbance\n")?;
+    writeln!(
+        md,
+        "| disturbance | run | beyond edge (m) | min margin (m) | time outside (s) | first failure |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|")?;
+    let mut worst: BTreeMap<&str, &RunResult> = BTreeMap::new();
+    for (k, r) in &runs {
+        let score = |x: &RunResult| {
+            (
+                -robustness::min_margin_m(x).unwrap_or(f64::INFINITY),
+                robustness::beyond_edge_m(x),
+            )
+        };
+        let keep = worst.get(k).is_none_or(|w| score(r).0 > score(w).0);
+        if keep {
+            worst.insert(k, r);
+        }
+    }
+    for (k, r) in worst {
+        let f = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:.3}"));
+        writeln!(
+            md,
+            "| {k} | {} | {} | {} | {} | {} |",
+            r.name,
+            f(robustness::beyond_edge_m(r)),
+            f(robustness::min_margin_m(r)),
+            f(metric(r, |m| Some(m.lane.time_outside_s))),
+            r.failures.first().map_or("—", String::as_str)
+        )?;
+    }
+    writeln!(md)?;
+    if !envelopes.is_empty() {
+        writeln!(md, "## Robustness: envelopes\n")?;
+        for (k, fig) in envelopes {
+            figure_link(
+                md,
+                Some(fig),
+                &format!("Robustness envelope: {k}"),
+                &format!(
+                    "{k}: the worst body corner's distance beyond the lane edge (> 0 is a departure) \
+                     against the disturbance level, failed runs included."
+                ),
+            )?;
+        }
+    }
+    Ok(())
 }

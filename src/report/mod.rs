@@ -3,6 +3,7 @@
 pub mod figures;
 pub mod markdown;
 pub mod plots;
+pub mod published;
 pub mod results;
 pub mod robustness;
 
@@ -58,7 +59,7 @@ pub fn write_report(
     res: &results::SuiteResults,
     dir: &Path,
 ) -> Result<Vec<ReportError>, ReportError> {
-    let published = markdown::Published::shipped()?;
+    let published = published::Published::shipped()?;
     let (figures, errors) = figures::write_suite_figures(res, &published, dir);
     let md = markdown::render(res, &published, &figures)?;
     write_atomic(&dir.join("report.md"), md.as_bytes())?;

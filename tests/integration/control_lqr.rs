@@ -1,0 +1,263 @@
+//! LQR with preview: discretisation, Riccati solution, stability, config errors, closed loop.
+
+use crate::support;
+
+use nalgebra::{DMatrix, Point2};
+use support::kinematic::{Plant, run};
+use support::roads;
+use truckbench::control::{
+    ControllerConfig, LqrConfig, SingleTrackModel, expm, lqr_gain, solve_dare, zoh,
+};
+use truckbench::vehicle::VehicleParams;
+
+fn model(vehicle: &str) -> SingleTrackModel {
+    let path = format!("{}/vehicles/{vehicle}.json", env!("CARGO_MANIFEST_DIR"));
+    SingleTrackModel::from_vehicle(&VehicleParams::from_file(path.as_ref()).unwrap()).unwrap()
+}
+
+fn config(vehicle: &str) -> LqrConfig {
+    serde_json::from_value(serde_json::json!({ "model": model(vehicle) })).unwrap()
+}
+
+#[test]
+fn zoh_of_a_scalar_lag_matches_the_closed_form() {
+    let (a, b, t) = (-3.0, 2.0, 0.01);
+    let (ad, bd) = zoh(
+        &DMatrix::from_element(1, 1, a),
+        &DMatrix::from_element(1, 1, b),
+        t,
+    );
+    let ad_exact = (a * t).exp();
+    let bd_exact = b * ((a * t).exp() - 1.0) / a;
+    assert!((ad[(0, 0)] - ad_exact).abs() < 1e-15, "{ad}");
+    assert!((bd[(0, 0)] - bd_exact).abs() < 1e-15, "{bd}");
+}
+
+#[test]
+fn zoh_of_a_double_integrator_and_expm_of_a_rotation_match_closed_forms() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let t = 0.01;
+    let (ad, bd) = zoh(&a, &b, t);
+    let ad_exact = DMatrix::from_row_slice(2, 2, &[1.0, t, 0.0, 1.0]);
+    let bd_exact = DMatrix::from_row_slice(2, 1, &[t * t / 2.0, t]);
+    assert!((ad - ad_exact).abs().max() < 1e-15);
+    assert!((bd - bd_exact).abs().max() < 1e-15);
+    // A norm large enough to need scaling and squaring.
+    let w = 7.3;
+    let e = expm(&DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]));
+    let exact = DMatrix::from_row_slice(2, 2, &[w.cos(), w.sin(), -w.sin(), w.cos()]);
+    assert!((e - exact).abs().max() < 1e-12);
+}
+
+/// Plain value iteration of the Riccati recursion from P = Q, independent of the doubling solver.
+fn dare_by_iteration(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) -> DMatrix<f64> {
+    let mut p = q.clone();
+    for _ in 0..200_000 {
+        let k = lqr_gain(a, b, &p, r);
+        let bt_p_a = b.transpose() * &p * a;
+        let next = q + a.transpose() * &p * a - bt_p_a.transpose() * k.transpose();
+        let change = (&next - &p).abs().max();
+        p = next;
+        if change <= 1e-12 * p.abs().max() {
+            break;
+        }
+    }
+    p
+}
+
+#[test]
+fn gains_at_two_speeds_match_value_iteration_of_the_riccati_equation() {
+    let cfg = config("tractor_semitrailer");
+    for v in [15.0, 25.0] {
+        let d = cfg.design(v).unwrap();
+        let p_iter = dare_by_iteration(&d.a, &d.b, &d.q, d.r);
+        let k_iter = lqr_gain(&d.a, &d.b, &p_iter, d.r);
+        let rel = (&d.k - &k_iter).abs().max() / k_iter.abs().max();
+        println!(
+            "v = {v} m/s: K = {:.5}, max relative gain difference {rel:.2e}",
+            d.k.transpose()
+        );
+        assert!(
+            rel < 1e-6,
+            "v = {v}: doubling {} vs iteration {}",
+            d.k,
+            k_iter
+        );
+        // The solution satisfies the Riccati equation itself.
+        let residual = solve_dare(&d.a, &d.b, &d.q, d.r).unwrap() - &d.p;
+        assert!(residual.abs().max() <= 1e-9 * d.p.abs().max());
+    }
+}
+
+#[test]
+fn closed_loop_poles_at_80_kmh_are_inside_the_unit_circle() {
+    for vehicle in ["tractor_4x2", "tractor_semitrailer"] {
+        let d = config(vehicle).design(80.0 / 3.6).unwrap();
+        let acl = &d.a - &d.b * d.k.transpose();
+        let radius = acl
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        println!("{vehicle}: largest closed-loop pole radius {radius:.6}");
+        assert!(radius < 1.0, "{vehicle}: pole radius {radius}");
+    }
+}
+
+#[test]
+fn bad_lqr_fields_are_errors_naming_the_field() {
+    let base = serde_json::json!({ "type": "lqr", "model": model("tractor_4x2") });
+    for (path, value, field) in [
+        (
+            &["model", "mass_kg"][..],
+            serde_json::json!(-1.0),
+            "model.mass_kg",
+        ),
+        (
+            &["model", "steer_lag_s"][..],
+            serde_json::json!(0.0),
+            "model.steer_lag_s",
+        ),
+        (
+            &["model", "cg_behind_steer_axle_m"][..],
+            serde_json::json!(9.0),
+            "model.cg_behind_steer_axle_m",
+        ),
+        (
+            &["weights", "steer_rate_s2_per_rad2"][..],
+            serde_json::json!(0.0),
+            "weights.steer_rate_s2_per_rad2",
+        ),
+        (
+            &["weights", "lateral_per_m2"][..],
+            serde_json::json!(-2.0),
+            "weights.lateral_per_m2",
+        ),
+        (
+            &["schedule", "max_speed_mps"][..],
+            serde_json::json!(1.0),
+            "schedule.max_speed_mps",
+        ),
+        (
+            &["preview", "window_s"][..],
+            serde_json::json!(-0.1),
+            "preview.window_s",
+        ),
+    ] {
+        let mut v = base.clone();
+        let mut node = &mut v;
+        for key in &path[..path.len() - 1] {
+            if node.get(*key).is_none() {
+                node[*key] = serde_json::json!({});
+            }
+            node = &mut node[*key];
+        }
+        node[path[path.len() - 1]] = value;
+        let err = ControllerConfig::from_json(&v.to_string())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field), "{field}: {err}");
+    }
+    let missing = ControllerConfig::from_json(r#"{"type": "lqr"}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("model"), "{missing}");
+    let mut unknown = base.clone();
+    unknown["weights"] = serde_json::json!({"lateral": 1.0});
+    let err = ControllerConfig::from_json(&unknown.to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("lateral"), "{err}");
+}
+
+#[test]
+fn a_model_of_another_wheelbase_is_refused_at_build() {
+    let mut cfg = config("tractor_4x2");
+    cfg.model.wheelbase_m += 1.0;
+    cfg.model.cg_behind_steer_axle_m = 1.0;
+    let plant = Plant::tractor(Point2::new(20.0, 0.0), 0.0, 25.0, 0.05);
+    let err = ControllerConfig::Lqr(cfg)
+        .build(&plant.geometry(), None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("model.wheelbase_m"), "{err}");
+}
+
+/// On a straight road (on curves the kinematic plant has no tyre slip, so the dynamic model's
+/// steady-state heading error does not apply to it: the rapier test below covers curves).
+#[test]
+fn lqr_settles_from_a_half_metre_offset_on_the_kinematic_plant() {
+    let cfg = ControllerConfig::Lqr(config("tractor_4x2"));
+    let road = roads::straight(1500.0);
+    let mut plant = Plant::tractor(Point2::new(20.0, 0.0), 0.0, 25.0, 0.05);
+    plant.rear.y += 0.5;
+    let mut c = cfg.build(&plant.geometry(), None).unwrap();
+    let log = run(c.as_mut(), cfg.tracking_point(), &mut plant, &road, 20.0);
+    let after = |t: f64| {
+        log.iter()
+            .filter(|s| s.time_s > t)
+            .map(|s| s.lateral_m.abs())
+            .fold(0.0, f64::max)
+    };
+    let overshoot = log.iter().map(|s| -s.lateral_m).fold(0.0, f64::max);
+    println!(
+        "LQR from 0.5 m: max |e| after 6 s {:.4} m, overshoot {overshoot:.4} m",
+        after(6.0)
+    );
+    assert!(after(6.0) < 0.02, "{} m", after(6.0));
+    assert!(overshoot < 0.1, "overshoot {overshoot} m");
+}
+
+/// The tractor alone: the LQR does not model the trailer, whose inward offtracking on this
+/// tight curve at 60 km/h takes the semitrailer's rear corner to the lane line (the paper roads,
+/// with their wider curves, are held with both vehicles: README, "Baselines").
+#[test]
+fn lqr_holds_the_lane_on_the_rapier_plant() {
+    let v = serde_json::json!({
+        "name": "lqr_half_circle",
+        "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
+        "vehicle": "vehicles/tractor_4x2.json",
+        "controller": { "type": "lqr", "model": model("tractor_4x2") },
+        "speed": { "type": "constant", "kmh": 60 },
+        "duration_s": 15.0
+    });
+    let scn: truckbench::sim::Scenario = serde_json::from_value(v).unwrap();
+    let out = truckbench::sim::run(
+        &truckbench::sim::Prepared::new(&scn).unwrap(),
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap();
+    let worst = out
+        .trace
+        .samples
+        .iter()
+        .map(|s| s.cte_steer_axle_m.abs())
+        .fold(0.0, f64::max);
+    println!("LQR, tractor, R 200 m at 60 km/h: max |steer-axle CTE| {worst:.3} m");
+    assert!(out.failures.is_empty(), "{:?}", out.failures);
+    assert!(worst < 0.3, "{worst} m");
+}
+
+#[test]
+fn shipped_lqr_models_are_the_vehicle_files_models() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/suites/controllers.json");
+    let suite: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut seen = 0;
+    for scn in suite["scenarios"].as_array().unwrap() {
+        let vehicle = scn["vehicle"].as_str().unwrap();
+        let name = vehicle
+            .trim_start_matches("vehicles/")
+            .trim_end_matches(".json");
+        for c in scn["sweep"]["values"].as_array().into_iter().flatten() {
+            if c["type"] == "lqr" {
+                let shipped: SingleTrackModel = serde_json::from_value(c["model"].clone()).unwrap();
+                assert_eq!(shipped, model(name), "{}: {vehicle}", scn["name"]);
+                seen += 1;
+            }
+        }
+    }
+    assert_eq!(seen, 4, "one LQR run per paper road and vehicle");
+}

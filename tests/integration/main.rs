@@ -1,0 +1,67 @@
+//! The integration tests, one module per behaviour or regression, in one test binary: a
+//! binary per file linked the whole library (and rapier, rerun, arrow) sixty times over.
+//! Run one module with `cargo test --release --test integration <module>::`.
+
+mod cli;
+mod common;
+mod suite_common;
+mod support;
+
+mod control_closed_loop;
+mod control_config;
+mod control_geometry;
+mod control_lqr;
+mod control_recovery;
+mod control_speed;
+mod disturbance_crosswind;
+mod disturbance_friction;
+mod disturbance_sensing;
+mod disturbance_vehicle;
+mod docs_citations;
+mod external_controller;
+mod hostile_inputs;
+mod lane_body_edges;
+mod lut_build;
+mod lut_fit;
+mod lut_honesty;
+mod lut_tables;
+mod metrics_definitions;
+mod record_roundtrip;
+mod record_size;
+mod record_views;
+mod regression_cluster_shards;
+mod regression_curvature_recursion;
+mod regression_input_bounds;
+mod regression_lane_change_fixed_lines;
+mod regression_lookahead_floor_keeps_class_width;
+mod regression_lut_sanity;
+mod regression_messages;
+mod regression_multibody_root_com;
+mod regression_paths_and_names;
+mod regression_run_cannot_finish;
+mod regression_run_default_lut;
+mod regression_shard_merge;
+mod regression_side_aero_lut_hash;
+mod regression_start_on_grade;
+mod regression_suite_memory_flat;
+mod regression_sweep_labels_name_controllers_only;
+mod report_plots;
+mod results_schema;
+mod road_errors;
+mod road_inspect;
+mod road_load;
+mod road_mesh;
+mod road_projection;
+mod road_provenance;
+mod sim_heading;
+mod standalone_binary;
+mod suite_determinism;
+mod suite_failures;
+mod trace_export;
+mod vehicle_circles;
+mod vehicle_longitudinal;
+mod vehicle_offtracking;
+mod vehicle_params;
+mod vehicle_robustness;
+mod vehicle_state;
+mod vehicle_statics;
