@@ -13,10 +13,12 @@ use super::columns::run_path;
 use crate::road::Road;
 
 /// Chase camera in the tractor's body frame: behind, above, and pitched down so the whole
-/// combination and the road ahead are in the picture (tried in the viewer at 1600×1000).
-const CHASE_BEHIND_M: f32 = 32.0;
-const CHASE_ABOVE_M: f32 = 9.0;
-const CHASE_PITCH_DOWN_DEG: f32 = 12.0;
+/// combination and the road ahead are in the picture (tried in the viewer at 1600×1000 with
+/// scripts/screenshot_recording.sh: at 9 m up the trailer hides the tractor; at 16 m the view
+/// looks over the trailer roof onto the tractor and still reaches the horizon).
+const CHASE_BEHIND_M: f32 = 28.0;
+const CHASE_ABOVE_M: f32 = 16.0;
+const CHASE_PITCH_DOWN_DEG: f32 = 24.0;
 const CHASE_FOV_Y_DEG: f32 = 45.0;
 const TOP_FOV_Y_DEG: f32 = 50.0;
 /// Width over height the top view is framed for (the layout's top view is about 2:1; a
@@ -26,8 +28,10 @@ const TOP_ASPECT: f64 = 1.8;
 const SHORT_ROAD_EXTENT_M: f64 = 400.0;
 /// Free space around the road in the fixed top view.
 const TOP_MARGIN: f64 = 1.15;
-/// Following top view: it shows this many seconds of travel north–south, at least the minimum.
-const TOP_SPAN_S: f64 = 5.0;
+/// Following top view: it shows this many seconds of travel north–south, at least the minimum
+/// (3 s at 80 km/h is 67 m by 120 m: the FHWA lane change's 61 m transition fits, and its 3.7 m
+/// offset is still a visible step).
+const TOP_SPAN_S: f64 = 3.0;
 const TOP_MIN_SPAN_M: f64 = 60.0;
 /// The frustum is drawn at this distance with this line radius: far below a pixel, so the
 /// camera a view looks through never shows up in the other one.
@@ -131,7 +135,7 @@ mod tests {
     #[test]
     fn the_top_view_span_grows_with_speed_and_has_a_floor() {
         let slow = height_for_span(TOP_MIN_SPAN_M);
-        let fast = height_for_span(25.0 * TOP_SPAN_S);
+        let fast = height_for_span(45.0 * TOP_SPAN_S);
         assert!(fast > 2.0 * slow, "{fast} vs {slow}");
         // 60 m across a 50° field of view: about 64 m up.
         assert!((slow - 64.3).abs() < 0.5, "{slow}");
