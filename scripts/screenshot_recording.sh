@@ -36,7 +36,8 @@ command -v rerun >/dev/null || {
     echo "error: no 'rerun' viewer on PATH; install it with: pip install rerun-sdk==0.36.3" >&2
     exit 3
 }
-version=$(rerun --version 2>/dev/null | head -n 1 | awk '{print $2}')
+# awk reads all of it: `head` would close the pipe early and, under pipefail, end the script.
+version=$(rerun --version 2>/dev/null | awk 'NR == 1 {print $2}')
 [[ $version == 0.36.3 ]] || echo "warning: rerun $version; the recordings are written for 0.36.3" >&2
 if ! ls /usr/share/vulkan/icd.d/lvp_icd.*.json >/dev/null 2>&1; then
     echo "error: no lavapipe Vulkan driver (/usr/share/vulkan/icd.d/lvp_icd.*.json);" \

@@ -248,6 +248,9 @@ const TRACKING_POINT_RGB: [u8; 3] = [255, 214, 0];
 const TRACKING_POINT_RADIUS_M: f32 = 0.45;
 const LOOKAHEAD_RGB: [u8; 3] = [255, 0, 255];
 const LOOKAHEAD_RADIUS_M: f32 = 0.7;
+/// Bodies are drawn see-through so the tracking point, the axle points and the tractor ahead of
+/// the trailer show through them in both 3D views (opaque, the trailer hid all three from behind).
+const BODY_ALPHA: u8 = 150;
 
 /// A scalar series as logged: its entity and its legend name without the run.
 pub struct LoggedSeries {
@@ -375,12 +378,12 @@ impl RunWriter<'_> {
             let entity = run_path(self.run, name);
             // The fifth wheel is drawn darker so it reads as a separate part.
             let shade = if k == 1 { 0.55 } else { 1.0 };
-            let rgb = colour.map(|c| (f64::from(c) * shade) as u8);
+            let [r, g, b] = colour.map(|c| (f64::from(c) * shade) as u8);
             let drawn = Boxes3D::from_centers_and_half_sizes(
                 [f32x3(body_box.centre_in_body_m)],
                 [f32x3(body_box.half_extents_m)],
             )
-            .with_colors([rgb])
+            .with_colors([rerun::Color::from_unmultiplied_rgba(r, g, b, BODY_ALPHA)])
             .with_fill_mode(FillMode::Solid)
             .with_labels([format!("{} {}", self.run, name.replace('_', " "))])
             .with_show_labels(false);
