@@ -2,7 +2,7 @@
 //!
 //! Data flow (see ARCHITECTURE.md): [`road`] → [`vehicle`] (the plant) → [`control`] (with
 //! [`lut`]) → [`sim`] (the closed loop) → [`metrics`] → [`report`] and [`record`];
-//! [`runner`] runs suites, [`bench`] measures performance; [`data`] finds the shipped files.
+//! [`runner`] runs suites, [`bench`] measures performance, [`timestep`] the physics step's accuracy; [`data`] finds the shipped files.
 
 pub mod bench;
 pub mod control;
@@ -16,5 +16,6 @@ pub mod report;
 pub mod road;
 pub mod runner;
 pub mod sim;
+pub mod timestep;
 pub mod units;
 pub mod vehicle;

@@ -112,6 +112,19 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Time-step convergence: the paper scenarios and lane changes at physics steps of 0.25 to
+    /// 5 ms, every published figure against the 0.25 ms run (docs/performance.md).
+    Timestep {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+        /// The FHWA lane change alone (a minute or two instead of most of an hour).
+        #[arg(long)]
+        quick: bool,
+        /// Parallel runs (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Curvature-to-steer lookup tables per tracking point (steady-state runs on the flat pad).
     Lut {
         #[command(subcommand)]
@@ -213,6 +226,15 @@ fn refuse_overwriting_road(road: &str, out: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
+/// Warn once per scenario whose physics step lies outside the accurate range.
+fn warn_about_dt(suite: &Suite) {
+    for s in &suite.scenarios {
+        if let Some(w) = truckbench::timestep::dt_warning(s.physics.dt_s) {
+            eprintln!("warning: scenario '{}': {w}", s.name);
+        }
+    }
+}
+
 fn finish(outcome: runner::SuiteOutcome) -> ExitCode {
     let failed = outcome.failed_count();
     println!(
@@ -251,6 +273,7 @@ fn main() -> Result<ExitCode> {
             let suite =
                 runner::single_run_suite(&road, &vehicle, &controller, &speed, lut.as_deref())
                     .context("setting up the run")?;
+            warn_about_dt(&suite);
             let opts = RunOptions {
                 out_dir: out.unwrap_or_else(|| PathBuf::from("results/run")),
                 jobs: 1,
@@ -268,6 +291,7 @@ fn main() -> Result<ExitCode> {
             output,
         } => {
             let suite = Suite::load(&name)?;
+            warn_about_dt(&suite);
             let resolved = shard
                 .map(|s| s.resolve(|var| std::env::var(var).ok()))
                 .transpose()?;
@@ -342,6 +366,23 @@ fn main() -> Result<ExitCode> {
                     }
                 }
                 return Ok(ExitCode::FAILURE);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Timestep { json, quick, jobs: j } => {
+            use truckbench::timestep;
+            let scenarios = timestep::scenarios(quick)?;
+            let report = timestep::study(
+                &scenarios,
+                &timestep::STUDY_DTS_S,
+                jobs(j),
+                quick,
+                &interrupt_flag(),
+            )?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.table());
             }
             Ok(ExitCode::SUCCESS)
         }
