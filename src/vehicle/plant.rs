@@ -187,6 +187,16 @@ pub struct Plant {
     /// Per-triangle friction of each ground tile, indexed by the collider's `user_data` − 1;
     /// empty: every collider's own friction.
     ground_mu: Vec<Vec<f64>>,
+    /// Per-step buffers, one entry per wheel, kept between steps so a step allocates nothing.
+    scratch: Scratch,
+}
+
+/// Buffers [`Plant::step`] refills every step.
+#[derive(Default)]
+struct Scratch {
+    contacts: Vec<Option<Contact>>,
+    loads_n: Vec<f64>,
+    applied: Vec<(RigidBodyHandle, Vector, Vector)>,
 }
 
 fn to_na(v: Vector) -> Vector3<f64> {
@@ -390,6 +400,7 @@ impl Plant {
             lat_accel: [0.0, 0.0],
             airborne_s: [0.0, 0.0],
             ground_mu: Vec::new(),
+            scratch: Scratch::default(),
         })
     }
 
@@ -515,7 +526,15 @@ impl Plant {
         let l1 = self.params.tractor.wheelbase_m;
 
         // Ray casts and suspension compressions from the current poses.
-        let mut contacts = Vec::with_capacity(self.wheels.len());
+        let Scratch {
+            mut contacts,
+            loads_n: mut fz,
+            mut applied,
+        } = std::mem::take(&mut self.scratch);
+        contacts.clear();
+        applied.clear();
+        fz.clear();
+        fz.resize(self.wheels.len(), 0.0);
         for w in &self.wheels {
             let rb = &self.world.bodies[self.unit_body(w.unit)];
             let pose = rb.position();
@@ -534,7 +553,6 @@ impl Plant {
         let speed = self.forward_speed_mps();
         let mut driven_in_contact = 0.0;
         let mut drive_mu_fz = 0.0;
-        let mut fz = vec![0.0; self.wheels.len()];
         for (i, w) in self.wheels.iter().enumerate() {
             let Some(c) = &contacts[i] else { continue };
             let x = w.compression_m;
@@ -564,8 +582,6 @@ impl Plant {
 
         // Tyre forces.
         let v_low = self.cfg.low_speed_mps;
-        let mut applied: Vec<(RigidBodyHandle, Vector, Vector)> =
-            Vec::with_capacity(self.wheels.len());
         let steer_angles = self
             .steering
             .wheel_angles(self.params.tractor.steer_axle.track_m, l1);
@@ -668,7 +684,7 @@ impl Plant {
                 rb.reset_torques(false);
             }
         }
-        for (h, f, p) in applied {
+        for &(h, f, p) in &applied {
             self.world.bodies[h].add_force_at_point(f, p, false);
         }
         // Aero drag of the whole vehicle at the tractor CG, against the tractor's forward motion.
@@ -695,7 +711,28 @@ impl Plant {
         self.world.step();
         self.time_s += dt;
         self.update_lat_accel(dt);
-        self.check_divergence(&contacts)
+        let verdict = self.check_divergence(&contacts);
+        self.scratch = Scratch {
+            contacts,
+            loads_n: fz,
+            applied,
+        };
+        verdict
+    }
+
+    /// Rapier's step alone, with the forces of the last [`Plant::step`] and nothing of ours
+    /// (no rays, tyres or checks): the floor a plant step is measured against (allocation
+    /// count, cost). The bodies are marked modified as applying forces marks them (rapier 0.36
+    /// moves its list of modified bodies out at every step, so the first modification after a
+    /// step allocates it anew). Advances the bodies but not the plant clock.
+    pub fn step_rapier_only(&mut self) {
+        for h in [Some(self.tractor), self.plate, self.trailer]
+            .into_iter()
+            .flatten()
+        {
+            let _ = self.world.bodies.get_mut(h);
+        }
+        self.world.step();
     }
 
     fn forward_speed_mps(&self) -> f64 {
