@@ -36,6 +36,8 @@ pub struct BenchReport {
     pub quick: bool,
     /// Median cost of one reference step, ns.
     pub reference_step_ns: f64,
+    /// Physics step of the closed-loop rows (the default), s.
+    pub physics_dt_s: f64,
     pub rows: Vec<BenchRow>,
 }
 
@@ -58,10 +60,11 @@ impl BenchReport {
 
     pub fn table(&self) -> String {
         let mut out = format!(
-            "truckbench bench{} on {}\nreference step (kinematic single-track, 1 kHz): {:.1} ns\n\n",
+            "truckbench bench{} on {}\nreference step (kinematic single-track, 1 kHz): {:.1} ns\nphysics dt {} ms, controller 100 Hz\n\n",
             if self.quick { " --quick" } else { "" },
             self.machine,
-            self.reference_step_ns
+            self.reference_step_ns,
+            self.physics_dt_s * 1e3
         );
         out.push_str("| measurement | value | unit | × reference step | target | pass |\n|---|---|---|---|---|---|\n");
         for r in &self.rows {
@@ -275,6 +278,44 @@ fn external_round_trips_us(steps: usize) -> Result<Option<Vec<f64>>, RunnerError
     Ok(Some(times))
 }
 
+/// One plant step of the tractor-semitrailer on a flat plane against rapier's step alone on the
+/// same world (the 3-body multibody chain with the forces held, no rays, tyres or checks), ns
+/// each: medians of 5 blocks of `steps`, the two plants stepped in alternating blocks.
+fn plant_vs_rapier_step_ns(steps: usize) -> Result<(f64, f64), RunnerError> {
+    use crate::vehicle::{Plant, PlantConfig, StartPose, VehicleParams, validate};
+    let config = |e: crate::vehicle::VehicleError| sim::SimError::Config(e.to_string());
+    let file = crate::data::root()
+        .map_err(sim::SimError::from)?
+        .join("vehicles/tractor_semitrailer.json");
+    let params = VehicleParams::from_file(&file).map_err(config)?;
+    let fresh = || -> Result<Plant, RunnerError> {
+        let ground = validate::plane_ground(2000.0, 0.0, nalgebra::Vector3::zeros()).map_err(config)?;
+        Ok(Plant::new(&params, ground, StartPose::at_origin(20.0), &PlantConfig::default())
+            .map_err(config)?)
+    };
+    let (mut plant, mut floor) = (fresh()?, fresh()?);
+    floor.step().map_err(config)?;
+    let (mut plant_ns, mut floor_ns) = (Vec::new(), Vec::new());
+    let mut k = 0usize;
+    for _ in 0..5 {
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            plant.set_steer_command(0.02 * (k as f64 * 0.002).sin());
+            plant.step().map_err(config)?;
+            k += 1;
+        }
+        plant_ns.push(t0.elapsed().as_secs_f64() * 1e9 / steps as f64);
+        let t1 = Instant::now();
+        for _ in 0..steps {
+            floor.step_rapier_only();
+        }
+        floor_ns.push(t1.elapsed().as_secs_f64() * 1e9 / steps as f64);
+    }
+    plant_ns.sort_by(f64::total_cmp);
+    floor_ns.sort_by(f64::total_cmp);
+    Ok((plant_ns[2], floor_ns[2]))
+}
+
 /// Run the benchmark set; `quick` shortens every run (CI).
 pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
     let reference_ns = reference_step_ns(if quick { 200_000 } else { 2_000_000 });
@@ -341,6 +382,29 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
             });
         }
     }
+
+    let (plant_ns, floor_ns) = plant_vs_rapier_step_ns(if quick { 1_000 } else { 4_000 })?;
+    for (name, ns) in [
+        ("plant step, tractor-semitrailer, flat plane", plant_ns),
+        ("rapier step alone, same 3-body multibody chain, no wheels", floor_ns),
+    ] {
+        rows.push(BenchRow {
+            name: name.into(),
+            value: ns * 1e-3,
+            unit: "µs".into(),
+            reference_ratio: Some(ns / reference_ns),
+            target: None,
+            pass: None,
+        });
+    }
+    rows.push(BenchRow {
+        name: "rapier step alone / plant step".into(),
+        value: floor_ns / plant_ns,
+        unit: "ratio".into(),
+        reference_ratio: None,
+        target: None,
+        pass: None,
+    });
 
     // The LQR carries the linear model of the bench vehicle, read off its file.
     let vehicle_file = crate::data::root()
@@ -498,6 +562,7 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
         machine: runner::machine(),
         quick,
         reference_step_ns: reference_ns,
+        physics_dt_s: crate::vehicle::PlantConfig::default().dt_s,
         rows,
     })
 }
