@@ -18,7 +18,7 @@ pub const STUDY_DTS_S: [f64; 6] = [0.000_25, 0.000_5, 0.001, 0.002, 0.002_5, 0.0
 
 /// Largest physics step whose paper figures all stay within [`REL_TOL`] (or the absolute floor)
 /// of the 0.25 ms reference, s (measured with `truckbench timestep`, docs/performance.md).
-pub const MAX_ACCURATE_DT_S: f64 = 0.002;
+pub const MAX_ACCURATE_DT_S: f64 = 0.001;
 
 /// A figure converges when it is within this fraction of the reference value…
 pub const REL_TOL: f64 = 0.01;

@@ -47,7 +47,9 @@ impl Default for DivergenceLimits {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantConfig {
-    /// Physics step [s]; 1 ms = the paper's 1000 Hz plant rate and resolves the σ/v ≈ 10 ms tyre lag.
+    /// Physics step [s]; 1 ms = the paper's 1000 Hz plant rate, and the largest step whose paper
+    /// figures stay within 1 % or 1 mm of a 0.25 ms step (`truckbench timestep`,
+    /// docs/performance.md). Should divide the 10 ms controller period.
     pub dt_s: f64,
     /// Rapier solver substeps per step (`num_solver_iterations`); 1 suffices at 1 ms
     /// (docs/design/vehicle-physics.md §4.3).
