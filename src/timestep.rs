@@ -34,7 +34,7 @@ pub fn dt_warning(dt_s: f64) -> Option<String> {
     (dt_s > MAX_ACCURATE_DT_S * (1.0 + 1e-9)).then(|| {
         format!(
             "physics dt {} ms is above {} ms, the largest step whose paper figures stay within 1 % \
-             of a 0.25 ms step (docs/performance.md): results may differ from the published ones",
+             (or 1 mm) of a 0.25 ms step (docs/performance.md): results may differ from the published ones",
             dt_s * 1e3,
             MAX_ACCURATE_DT_S * 1e3
         )
