@@ -289,9 +289,15 @@ fn plant_vs_rapier_step_ns(steps: usize) -> Result<(f64, f64), RunnerError> {
         .join("vehicles/tractor_semitrailer.json");
     let params = VehicleParams::from_file(&file).map_err(config)?;
     let fresh = || -> Result<Plant, RunnerError> {
-        let ground = validate::plane_ground(2000.0, 0.0, nalgebra::Vector3::zeros()).map_err(config)?;
-        Ok(Plant::new(&params, ground, StartPose::at_origin(20.0), &PlantConfig::default())
-            .map_err(config)?)
+        let ground =
+            validate::plane_ground(2000.0, 0.0, nalgebra::Vector3::zeros()).map_err(config)?;
+        Ok(Plant::new(
+            &params,
+            ground,
+            StartPose::at_origin(20.0),
+            &PlantConfig::default(),
+        )
+        .map_err(config)?)
     };
     let (mut plant, mut floor) = (fresh()?, fresh()?);
     floor.step().map_err(config)?;
@@ -386,7 +392,10 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
     let (plant_ns, floor_ns) = plant_vs_rapier_step_ns(if quick { 1_000 } else { 4_000 })?;
     for (name, ns) in [
         ("plant step, tractor-semitrailer, flat plane", plant_ns),
-        ("rapier step alone, same 3-body multibody chain, no wheels", floor_ns),
+        (
+            "rapier step alone, same 3-body multibody chain, no wheels",
+            floor_ns,
+        ),
     ] {
         rows.push(BenchRow {
             name: name.into(),

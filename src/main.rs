@@ -369,7 +369,11 @@ fn main() -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Timestep { json, quick, jobs: j } => {
+        Command::Timestep {
+            json,
+            quick,
+            jobs: j,
+        } => {
             use truckbench::timestep;
             let scenarios = timestep::scenarios(quick)?;
             let report = timestep::study(
@@ -378,6 +382,13 @@ fn main() -> Result<ExitCode> {
                 jobs(j),
                 quick,
                 &interrupt_flag(),
+                |dt, wall| {
+                    eprintln!(
+                        "dt {} ms: {} runs in {wall:.0} s",
+                        dt * 1e3,
+                        scenarios.len()
+                    )
+                },
             )?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

@@ -90,7 +90,9 @@ fn figures(out: &sim::RunOutput) -> Option<Vec<(Quantity, f64)>> {
             .filter(move |s| s.time_s >= t0 && s.time_s <= t1)
     };
     if m.cte_m.trailer_axle.is_some() {
-        let peak = in_window().map(|s| s.articulation_rad.abs()).fold(0.0, f64::max);
+        let peak = in_window()
+            .map(|s| s.articulation_rad.abs())
+            .fold(0.0, f64::max);
         f.push((Quantity::ArticulationPeak, peak));
     }
     f.push((Quantity::LatAccelTractorPeak, m.lat_accel_tractor_g.max_abs));
@@ -134,8 +136,8 @@ pub fn scenarios(quick: bool) -> Result<Vec<Scenario>, SimError> {
         .into_iter()
         .filter(|s| {
             let tagged = |t: &str| s.tags.iter().any(|x| x == t);
-            let fhwa = s.road == "fhwa_lane_change"
-                && s.sweep_point.as_ref().is_none_or(|p| p.index == 0);
+            let fhwa =
+                s.road == "fhwa_lane_change" && s.sweep_point.as_ref().is_none_or(|p| p.index == 0);
             if quick {
                 fhwa
             } else {
@@ -147,13 +149,15 @@ pub fn scenarios(quick: bool) -> Result<Vec<Scenario>, SimError> {
         .collect())
 }
 
-/// Run `scenarios` at each step of `dts_s` (finest first), `jobs` runs at a time.
+/// Run `scenarios` at each step of `dts_s` (finest first), `jobs` runs at a time; `done(dt_s,
+/// wall_s)` after each step's runs (the full study takes a quarter of an hour on 2 cores).
 pub fn study(
     scenarios: &[Scenario],
     dts_s: &[f64],
     jobs: usize,
     quick: bool,
     interrupt: &AtomicBool,
+    mut done: impl FnMut(f64, f64),
 ) -> Result<TimestepReport, RunnerError> {
     if jobs == 0 {
         return Err(RunnerError::NoJobs);
@@ -182,7 +186,9 @@ pub fn study(
                 .collect()
         });
         per_dt.push(runs?);
-        wall_s.push(t0.elapsed().as_secs_f64());
+        let wall = t0.elapsed().as_secs_f64();
+        done(dt, wall);
+        wall_s.push(wall);
     }
     let mut rows = Vec::new();
     for (k, s) in scenarios.iter().enumerate() {
@@ -202,7 +208,9 @@ pub fn study(
             let within = deltas
                 .iter()
                 .map(|d| {
-                    d.is_some_and(|d| d.abs() <= REL_TOL * ref_value.abs() || d.abs() <= q.abs_tol())
+                    d.is_some_and(|d| {
+                        d.abs() <= REL_TOL * ref_value.abs() || d.abs() <= q.abs_tol()
+                    })
                 })
                 .collect();
             rows.push(Row {

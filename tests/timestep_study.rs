@@ -20,10 +20,24 @@ fn study_compares_every_figure_against_the_finest_step() {
     assert_eq!(scenarios.len(), 1, "quick = the FHWA lane change alone");
     scenarios[0].duration_s = Some(8.0);
     let dts = [0.000_5, 0.001];
-    let report =
-        timestep::study(&scenarios, &dts, 2, true, &AtomicBool::new(false)).unwrap();
+    let mut reported = Vec::new();
+    let report = timestep::study(
+        &scenarios,
+        &dts,
+        2,
+        true,
+        &AtomicBool::new(false),
+        |dt, _| reported.push(dt),
+    )
+    .unwrap();
+    assert_eq!(reported, dts, "one progress call per step, in order");
     let labels: Vec<&str> = report.rows.iter().map(|r| r.quantity.as_str()).collect();
-    for want in ["RMS CTE SA [m]", "RMS CTE TT [m]", "articulation peak [rad]", "a_y trailer peak [g]"] {
+    for want in [
+        "RMS CTE SA [m]",
+        "RMS CTE TT [m]",
+        "articulation peak [rad]",
+        "a_y trailer peak [g]",
+    ] {
         assert!(labels.contains(&want), "{want} missing from {labels:?}");
     }
     for r in &report.rows {
