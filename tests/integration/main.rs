@@ -57,6 +57,7 @@ mod sim_heading;
 mod standalone_binary;
 mod suite_determinism;
 mod suite_failures;
+mod timestep_study;
 mod trace_export;
 mod vehicle_circles;
 mod vehicle_longitudinal;
