@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::report::markdown::PublishedPoint;
+use crate::report::published::PublishedPoint;
 use crate::runner::RunnerError;
 use crate::sim::{self, Prepared, Scenario, SimError, Suite};
 

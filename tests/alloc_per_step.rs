@@ -7,7 +7,9 @@
 //! forces applied); that count is measured and printed, and the assertion covers what is ours:
 //! `Plant::step` minus the same number of `Plant::step_rapier_only` steps.
 
+#[path = "integration/common/mod.rs"]
 mod common;
+#[path = "integration/support/mod.rs"]
 mod support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
