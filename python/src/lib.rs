@@ -15,10 +15,10 @@ use pyo3::types::{PyDict, PyTuple};
 use serde::Serialize;
 
 use truckbench::control::{
-    ControlError, ControllerInternals, LOCALISATION_WINDOW_M, LateralController, SegmentClass,
+    ControlError, ControllerInternals, LateralController, SegmentClass,
     path_pose,
 };
-use truckbench::road::Road;
+use truckbench::road::{LOCALISATION_WINDOW_M, Road};
 use truckbench::sim::shared::{BuiltRoad, LutCache};
 use truckbench::sim::{self, Prepared, SimError};
 

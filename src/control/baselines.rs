@@ -7,10 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
-    Localiser, Observation, SteerLimits, SteerSaturation, invalid, non_negative, path_pose,
-    positive, to_local,
+    Observation, SteerLimits, SteerSaturation, invalid, non_negative, path_pose, positive,
+    to_local,
 };
-use crate::road::Projection;
+use crate::road::{Localiser, Projection};
 
 /// Pure pursuit with the speed-proportional lookahead L_d = max(L_min, T_p·v) of Coulter
 /// (CMU-RI-TR-92-01, 1992) and Snider (CMU-RI-TR-09-08, 2009): a fixed distance is
@@ -172,7 +172,7 @@ pub(super) struct Core {
 impl Core {
     pub(super) fn new(limits: SteerLimits) -> Self {
         Self {
-            localiser: Localiser::new(),
+            localiser: Localiser::default(),
             saturation: SteerSaturation::new(limits),
             internals: ControllerInternals::default(),
         }

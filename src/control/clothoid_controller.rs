@@ -9,11 +9,11 @@ use serde::{Deserialize, Serialize};
 use super::{
     CONTROL_PERIOD_S, ClassificationConfig, Clothoid, ControlError, ControlGeometry,
     ControllerInternals, CurvatureMapConfig, CurvatureToSteer, DiscreteFrechet, KinematicMap,
-    LateralController, LeadFilter, Localiser, LookaheadRateControl, Observation, RateControlConfig,
+    LateralController, LeadFilter, LookaheadRateControl, Observation, RateControlConfig,
     RejectReason, Rejection, SegmentClassifier, SteerLimits, SteerSaturation, TrackingPoint,
     UndersteerMap, invalid, non_negative, path_pose, positive, solve_r1, to_local,
 };
-use crate::road::wrap_angle;
+use crate::road::{Localiser, wrap_angle};
 use crate::units::G_MPS2;
 
 /// Where the plan's start curvature κ0 comes from (docs/design/controller.md §3.1).
@@ -437,7 +437,7 @@ impl ClothoidController {
         Ok(Self {
             map,
             wheelbase_m: geom.wheelbase_m,
-            localiser: Localiser::new(),
+            localiser: Localiser::default(),
             classifier: SegmentClassifier::new(cfg.classification),
             rate: LookaheadRateControl::new(cfg.rate_control, cfg.classification.ranges),
             lead: LeadFilter::new(

@@ -15,10 +15,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
-    Localiser, Observation, SteerLimits, SteerSaturation, TrackingPoint, invalid, path_pose,
-    positive,
+    Observation, SteerLimits, SteerSaturation, TrackingPoint, invalid, path_pose, positive,
 };
-use crate::road::Road;
+use crate::road::{Localiser, Road};
 
 /// Version of the message schema; the child must answer the hello with the same number.
 pub const PROTOCOL_VERSION: u32 = 1;
@@ -559,7 +558,7 @@ impl ExternalController {
             geometry: geom.clone(),
             child: None,
             failed: None,
-            localiser: Localiser::new(),
+            localiser: Localiser::default(),
             internals: ControllerInternals::default(),
             steps: 0,
             preview: Vec::new(),

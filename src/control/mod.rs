@@ -21,7 +21,7 @@ use std::sync::Arc;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use crate::road::{Projection, Road};
+use crate::road::Road;
 
 pub use baselines::{
     AdaptivePurePursuitConfig, PurePursuit, PurePursuitConfig, Stanley, StanleyConfig,
@@ -276,33 +276,6 @@ impl SteerSaturation {
         let out = angle.clamp(prev - step, prev + step);
         self.prev_rad = Some(out);
         (out, angle != demand_rad, out != angle)
-    }
-}
-
-/// Windowed localisation shared by every controller (docs/design/controller.md §2 step 1).
-#[derive(Debug, Clone)]
-pub(crate) struct Localiser {
-    window_m: f64,
-    s_prev_m: Option<f64>,
-}
-
-/// Half-width of the projection window around the previous station, 20 m
-/// (docs/design/controller.md §2 [ENG]).
-pub const LOCALISATION_WINDOW_M: f64 = 20.0;
-
-impl Localiser {
-    pub(crate) fn new() -> Self {
-        Self {
-            window_m: LOCALISATION_WINDOW_M,
-            s_prev_m: None,
-        }
-    }
-
-    /// Project a point (global on the first call). `lateral_m` is + when the point is left of the path.
-    pub(crate) fn locate(&mut self, road: &Road, p: Point2<f64>, heading_rad: f64) -> Projection {
-        let pr = road.project(p, heading_rad, self.s_prev_m, self.window_m);
-        self.s_prev_m = Some(pr.s_m);
-        pr
     }
 }
 

@@ -7,11 +7,13 @@ pub mod corridor;
 mod csv;
 pub mod inspect;
 pub mod lane_change;
+mod localiser;
 pub mod mesh;
 mod param;
 pub mod provenance;
 
 pub use centreline::{Centreline, Node, PlanPoint, Projection, RoadPoint, wrap_angle};
+pub use localiser::{LOCALISATION_WINDOW_M, Localiser};
 pub use param::{Element, Geometry, Placement, RoadDescription};
 pub use provenance::{
     DataKind, Part, Parts, Provenance, ProvenanceRecord, Sidecar, USER_ROAD_LABEL,

@@ -4,9 +4,8 @@
 
 use nalgebra::Vector3;
 
-use super::run::Tracker;
 use super::trace::CornerOnPath;
-use crate::road::Road;
+use crate::road::{Localiser, Road};
 use crate::vehicle::params::BodyBox;
 use crate::vehicle::{BodyState, VehicleParams, VehicleState};
 
@@ -29,12 +28,12 @@ fn corners_in_body(b: &BodyBox) -> [Vector3<f64>; 4] {
 
 /// Projects each unit's four footprint corners, each with its own windowed projection.
 pub(super) struct CornerProbe {
-    units: Vec<([Vector3<f64>; 4], [Tracker; 4])>,
+    units: Vec<([Vector3<f64>; 4], [Localiser; 4])>,
 }
 
 impl CornerProbe {
     pub(super) fn new(params: &VehicleParams, start_station_m: f64) -> Self {
-        let trackers = || std::array::from_fn(|_| Tracker::new(start_station_m));
+        let trackers = || std::array::from_fn(|_| Localiser::starting_at(start_station_m));
         let mut units = vec![(corners_in_body(&params.tractor.body), trackers())];
         if let Some(t) = &params.trailer {
             units.push((corners_in_body(&t.body), trackers()));
@@ -53,11 +52,11 @@ impl CornerProbe {
                 let body = body?;
                 let yaw = body.yaw_rad();
                 Some(std::array::from_fn(|i| {
-                    let (station_m, lateral_m, _) =
-                        trackers[i].cte(road, &body.to_world(corners[i]), yaw);
+                    let p = body.to_world(corners[i]);
+                    let on_path = trackers[i].locate(road, p.xy(), yaw);
                     CornerOnPath {
-                        station_m,
-                        lateral_m,
+                        station_m: on_path.s_m,
+                        lateral_m: on_path.lateral_m,
                     }
                 }))
             })

@@ -22,14 +22,12 @@ use crate::control::{
 };
 use crate::metrics::{ScenarioMetrics, Timing};
 use crate::road::mesh::RoadMesh;
-use crate::road::{Road, shipped_path};
+use crate::road::{Localiser, Road, shipped_path};
 use crate::units::G_MPS2;
 use crate::vehicle::{BodyState, Plant, StartPose, VehicleParams, VehicleState};
 
 /// Controller period, s: 100 Hz (paper S-01).
 pub const CONTROL_DT_S: f64 = 0.01;
-/// Projection window around the previous station (docs/design/controller.md §2).
-const PROJECTION_WINDOW_M: f64 = 20.0;
 /// Below this speed of the tracking point its course is ill-defined and the body heading is used
 /// (docs/design/controller.md §1).
 const COURSE_MIN_SPEED_MPS: f64 = 2.0;
@@ -445,36 +443,6 @@ fn tracking_point(
     })
 }
 
-/// Windowed projection of one point, keeping its own previous station.
-pub(super) struct Tracker {
-    s_prev: Option<f64>,
-}
-
-impl Tracker {
-    /// Seeded with the start station: a global first search can land on an overlapping lap
-    /// (the two-lap figure-eight) for points behind the steer axle.
-    pub(super) fn new(start_station_m: f64) -> Self {
-        Self {
-            s_prev: Some(start_station_m),
-        }
-    }
-    pub(super) fn cte(
-        &mut self,
-        road: &Road,
-        p: &Point3<f64>,
-        heading_rad: f64,
-    ) -> (f64, f64, f64) {
-        let pr = road.project(
-            Point2::new(p.x, p.y),
-            heading_rad,
-            self.s_prev,
-            PROJECTION_WINDOW_M,
-        );
-        self.s_prev = Some(pr.s_m);
-        (pr.s_m, pr.lateral_m, pr.heading_error_rad)
-    }
-}
-
 /// Run a prepared scenario to its end, a divergence, a controller failure or an interrupt.
 pub fn run(prep: &Prepared, interrupt: &AtomicBool) -> Result<RunOutput, SimError> {
     run_with_progress(prep, interrupt, |_| {})
@@ -536,7 +504,7 @@ pub struct Simulation<P: Borrow<Prepared>> {
     samples: Vec<TraceSample>,
     events: Vec<Event>,
     /// Tracking point, steer axle, drive axle, hitch, trailer axle.
-    trackers: [Tracker; 5],
+    trackers: [Localiser; 5],
     corners: super::corners::CornerProbe,
     sensor: Sensor,
     /// Steer angle, steer rate, LUT: whether each was saturated at the last tick.
@@ -566,7 +534,7 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             stall_check: (0.0, start_station),
             samples: Vec::new(),
             events: Vec::new(),
-            trackers: std::array::from_fn(|_| Tracker::new(start_station)),
+            trackers: std::array::from_fn(|_| Localiser::starting_at(start_station)),
             corners: super::corners::CornerProbe::new(&p.params, start_station),
             sensor: Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed),
             saturated: [false; 3],
@@ -673,23 +641,26 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             (slip - self.slip_lp_rad) * (CONTROL_DT_S / prep.scenario.course_filter_s).min(1.0);
         let course = body_heading + self.slip_lp_rad;
         let t = &mut self.trackers;
-        let (station_m, cte_tracking_m, heading_error_rad) = t[0].cte(road, &p, course);
+        let on_path = |l: &mut Localiser, p: &Point3<f64>, yaw: f64| l.locate(road, p.xy(), yaw);
+        let tracked = on_path(&mut t[0], &p, course);
         let tractor_yaw = state.tractor.yaw_rad();
         let trailer_yaw = state.trailer.map(|t| t.yaw_rad()).unwrap_or(tractor_yaw);
         Ok(Tick {
             time_s: self.plant.time_s(),
-            station_m,
+            station_m: tracked.s_m,
             point: p,
             course_rad: course,
             body_heading_rad: body_heading,
-            cte_tracking_m,
-            cte_steer_axle_m: t[1].cte(road, &state.steer_axle, tractor_yaw).1,
-            cte_drive_axle_m: t[2].cte(road, &state.drive_axle, tractor_yaw).1,
-            cte_hitch_m: state.hitch.map(|h| t[3].cte(road, &h, tractor_yaw).1),
+            cte_tracking_m: tracked.lateral_m,
+            cte_steer_axle_m: on_path(&mut t[1], &state.steer_axle, tractor_yaw).lateral_m,
+            cte_drive_axle_m: on_path(&mut t[2], &state.drive_axle, tractor_yaw).lateral_m,
+            cte_hitch_m: state
+                .hitch
+                .map(|h| on_path(&mut t[3], &h, tractor_yaw).lateral_m),
             cte_trailer_axle_m: state
                 .trailer_axle
-                .map(|a| t[4].cte(road, &a, trailer_yaw).1),
-            heading_error_rad,
+                .map(|a| on_path(&mut t[4], &a, trailer_yaw).lateral_m),
+            heading_error_rad: tracked.heading_error_rad,
             body_corners: self.corners.sample(road, &state),
             state,
         })
