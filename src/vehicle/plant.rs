@@ -193,6 +193,14 @@ pub struct Plant {
     scratch: Scratch,
 }
 
+/// The drive and brake commands of one step and what splits them over the wheels.
+struct DriveSplit {
+    drive_n: f64,
+    brake_n: f64,
+    driven_in_contact: f64,
+    total_preload_n: f64,
+}
+
 /// Buffers [`Plant::step`] refills every step.
 #[derive(Default)]
 struct Scratch {
@@ -522,12 +530,11 @@ impl Plant {
     }
 
     /// One physics step.
+    /// One physics step, by phase: wheel rays, suspension loads, drive and brake split, tyre
+    /// forces, forces applied, rapier's step, divergence check.
     pub fn step(&mut self) -> Result<(), VehicleError> {
         let dt = self.cfg.dt_s;
         self.steering.step(dt);
-        let l1 = self.params.tractor.wheelbase_m;
-
-        // Ray casts and suspension compressions from the current poses.
         let Scratch {
             mut contacts,
             loads_n: mut fz,
@@ -537,6 +544,37 @@ impl Plant {
         applied.clear();
         fz.clear();
         fz.resize(self.wheels.len(), 0.0);
+        self.cast_wheels(&mut contacts);
+        let speed = self.forward_speed_mps();
+        let (driven_in_contact, drive_mu_fz) = self.suspension_loads(&contacts, dt, &mut fz);
+        let drive = DriveSplit {
+            drive_n: capped_drive_force_n(
+                &self.params.tractor.powertrain,
+                self.drive_cmd_n,
+                speed,
+                drive_mu_fz,
+            ),
+            brake_n: self.brake_cmd_n,
+            driven_in_contact,
+            total_preload_n: self.wheels.iter().map(|w| w.preload_n).sum(),
+        };
+        self.tyre_forces(&contacts, &fz, &drive, dt, &mut applied);
+        self.apply_forces(&applied, speed);
+
+        self.world.step();
+        self.time_s += dt;
+        self.update_lat_accel(dt);
+        let verdict = self.check_divergence(&contacts);
+        self.scratch = Scratch {
+            contacts,
+            loads_n: fz,
+            applied,
+        };
+        verdict
+    }
+
+    /// Ray casts and suspension compressions from the current poses.
+    fn cast_wheels(&mut self, contacts: &mut Vec<Option<Contact>>) {
         for w in &self.wheels {
             let rb = &self.world.bodies[self.unit_body(w.unit)];
             let pose = rb.position();
@@ -544,15 +582,22 @@ impl Plant {
             let ray = Ray::new(pose.transform_point(w.hard_point), down);
             contacts.push(self.cast(w, &ray, w.static_length_m + w.rebound_travel_m));
         }
-        for (w, c) in self.wheels.iter_mut().zip(&contacts) {
+        for (w, c) in self.wheels.iter_mut().zip(contacts.iter()) {
             w.compression_m = match c {
                 Some(c) => w.static_length_m - c.distance_m,
                 None => -w.rebound_travel_m,
             };
         }
+    }
 
-        // Drive and brake distribution.
-        let speed = self.forward_speed_mps();
+    /// Suspension load of each wheel in contact (spring, damper, anti-roll, bump stop) into
+    /// `fz`; returns the number of driven wheels in contact and their Σ μ·F_z.
+    fn suspension_loads(
+        &self,
+        contacts: &[Option<Contact>],
+        dt: f64,
+        fz: &mut [f64],
+    ) -> (f64, f64) {
         let mut driven_in_contact = 0.0;
         let mut drive_mu_fz = 0.0;
         for (i, w) in self.wheels.iter().enumerate() {
@@ -573,16 +618,19 @@ impl Plant {
                 drive_mu_fz += c.mu * fz[i];
             }
         }
-        let drive_n = capped_drive_force_n(
-            &self.params.tractor.powertrain,
-            self.drive_cmd_n,
-            speed,
-            drive_mu_fz,
-        );
-        let brake_n = self.brake_cmd_n;
-        let total_preload_n: f64 = self.wheels.iter().map(|w| w.preload_n).sum();
+        (driven_in_contact, drive_mu_fz)
+    }
 
-        // Tyre forces.
+    /// Tyre forces and wheel spin of every wheel; the ground reactions go into `applied`.
+    fn tyre_forces(
+        &mut self,
+        contacts: &[Option<Contact>],
+        fz: &[f64],
+        drive: &DriveSplit,
+        dt: f64,
+        applied: &mut Vec<(RigidBodyHandle, Vector, Vector)>,
+    ) {
+        let l1 = self.params.tractor.wheelbase_m;
         let v_low = self.cfg.low_speed_mps;
         let steer_angles = self
             .steering
@@ -639,11 +687,12 @@ impl Plant {
             // proportional split yaws the vehicle in turns). Brakes: fixed split by static load,
             // equal left/right, capped at μ·F_z.
             let drive_t = if w.driven {
-                drive_n * w.radius_m / driven_in_contact
+                drive.drive_n * w.radius_m / drive.driven_in_contact
             } else {
                 0.0
             };
-            let brake_t = (brake_n * w.preload_n / total_preload_n).min(c.mu * load) * w.radius_m;
+            let brake_t =
+                (drive.brake_n * w.preload_n / drive.total_preload_n).min(c.mu * load) * w.radius_m;
             let rr_t = w.rolling_resistance * load * w.radius_m;
             // Wheel spin, semi-implicit in the slip stiffness so the stiff spin mode stays stable.
             let dfx_domega =
@@ -674,8 +723,11 @@ impl Plant {
                 friction_mu: c.mu,
             };
         }
+    }
 
-        // Apply: clear last step's user force AND torque (add_force_at_point accumulates both,
+    /// Clear last step's forces, then apply the ground reactions, aero drag and external loads.
+    fn apply_forces(&mut self, applied: &[(RigidBodyHandle, Vector, Vector)], speed: f64) {
+        // Clear last step's user force AND torque (add_force_at_point accumulates both,
         // docs/design/vehicle-physics.md §2.2).
         for h in [Some(self.tractor), self.plate, self.trailer]
             .into_iter()
@@ -686,7 +738,7 @@ impl Plant {
                 rb.reset_torques(false);
             }
         }
-        for &(h, f, p) in &applied {
+        for &(h, f, p) in applied {
             self.world.bodies[h].add_force_at_point(f, p, false);
         }
         // Aero drag of the whole vehicle at the tractor CG, against the tractor's forward motion.
@@ -709,17 +761,6 @@ impl Plant {
             let at = pose.transform_point(Vector::new(p.x, p.y, p.z));
             self.world.bodies[h].add_force_at_point(Vector::new(f.x, f.y, f.z), at, false);
         }
-
-        self.world.step();
-        self.time_s += dt;
-        self.update_lat_accel(dt);
-        let verdict = self.check_divergence(&contacts);
-        self.scratch = Scratch {
-            contacts,
-            loads_n: fz,
-            applied,
-        };
-        verdict
     }
 
     /// Rapier's step alone, with the forces of the last [`Plant::step`] and nothing of ours
