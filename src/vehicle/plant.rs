@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::VehicleError;
 use super::actuators::{SteeringActuator, capped_drive_force_n};
 use super::aero::UnitLoad;
-use super::params::{AxleParams, VehicleParams};
+use super::params::{AxleParams, TractorParams, TrailerParams, VehicleParams};
 use super::state::{BodyState, VehicleState, WheelState};
 use super::tyre::TyreModel;
 use crate::units::G_MPS2;
@@ -309,47 +309,15 @@ impl Plant {
 
         let (mut plate, mut trailer) = (None, None);
         if let (Some(tr), Some(trailer_load_n)) = (&params.trailer, loads.trailer_n) {
-            let fw = &t.fifth_wheel;
-            let p = world.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(world_pose(kingpin_local))
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::new(
-                        Vector::ZERO,
-                        fw.plate_mass_kg,
-                        Vector::splat(fw.plate_inertia_kgm2),
-                    )),
-            );
-            let trailer_origin = Vector::new(kingpin_local.x, 0.0, 0.0);
-            let i = &tr.inertia_kgm2;
-            let b = world.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(world_pose(trailer_origin))
-                    .can_sleep(false)
-                    .additional_mass_properties(MassProperties::new(
-                        Vector::new(-tr.cg_x_m, 0.0, tr.cg_height_m),
-                        tr.tare_kg + tr.payload_kg,
-                        Vector::new(i.xx, i.yy, i.zz),
-                    )),
-            );
-            let pitch = RevoluteJointBuilder::new(Vector::Y)
-                .local_anchor1(kingpin_local - body_com)
-                .local_anchor2(Vector::ZERO)
-                .limits([-fw.pitch_limit_rad, fw.pitch_limit_rad])
-                .contacts_enabled(false);
-            let yaw = RevoluteJointBuilder::new(Vector::Z)
-                .local_anchor1(Vector::ZERO)
-                .local_anchor2(Vector::new(0.0, 0.0, fw.height_m))
-                .limits([-fw.yaw_limit_rad, fw.yaw_limit_rad])
-                .contacts_enabled(false);
-            world
-                .multibody_joints
-                .insert(tractor, p, pitch, true)
-                .ok_or_else(|| VehicleError::Build("fifth-wheel pitch joint rejected".into()))?;
-            world
-                .multibody_joints
-                .insert(p, b, yaw, true)
-                .ok_or_else(|| VehicleError::Build("articulation joint rejected".into()))?;
+            let (p, b) = couple_trailer(
+                &mut world,
+                tractor,
+                t,
+                tr,
+                &world_pose,
+                kingpin_local,
+                body_com,
+            )?;
             add_axle(
                 &mut wheels,
                 "trailer",
@@ -364,26 +332,8 @@ impl Plant {
             trailer = Some(b);
         }
 
-        // Initial speed: multibody links ignore set_linvel in the dynamics
-        // (docs/design/vehicle-physics.md §4.1), so write the root's generalized velocity;
-        // set_linvel on every body as well so that the first step's slips (read before rapier
-        // rebuilds the link velocities) see the same speed.
         let v0 = rot * Vector::new(start.speed_mps, 0.0, 0.0);
-        if let Some(link) = world.multibody_joints.rigid_body_link(tractor).copied() {
-            let mb = world
-                .multibody_joints
-                .get_multibody_mut(link.multibody)
-                .ok_or_else(|| VehicleError::Build("multibody missing".into()))?;
-            let mut gv = mb.generalized_velocity_mut();
-            gv[0] = v0.x;
-            gv[1] = v0.y;
-            gv[2] = v0.z;
-        }
-        for h in [Some(tractor), plate, trailer].into_iter().flatten() {
-            if let Some(rb) = world.bodies.get_mut(h) {
-                rb.set_linvel(v0, true);
-            }
-        }
+        set_initial_velocity(&mut world, tractor, [Some(tractor), plate, trailer], v0)?;
         for w in &mut wheels {
             w.omega_radps = start.speed_mps / w.radius_m;
         }
@@ -961,6 +911,89 @@ impl Plant {
 /// A body's yaw rate: its angular velocity about its own z axis [rad/s].
 fn yaw_rate_radps(b: &BodyState) -> f64 {
     b.angvel_radps.dot(&(b.rotation * Vector3::z()))
+}
+
+/// The fifth-wheel plate and the trailer body, coupled to the tractor by the plate's pitch
+/// joint and the articulation (yaw) joint of the multibody chain.
+fn couple_trailer(
+    world: &mut PhysicsWorld,
+    tractor: RigidBodyHandle,
+    t: &TractorParams,
+    tr: &TrailerParams,
+    world_pose: &impl Fn(Vector) -> Pose,
+    kingpin_local: Vector,
+    body_com: Vector,
+) -> Result<(RigidBodyHandle, RigidBodyHandle), VehicleError> {
+    let fw = &t.fifth_wheel;
+    let p = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(world_pose(kingpin_local))
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                Vector::ZERO,
+                fw.plate_mass_kg,
+                Vector::splat(fw.plate_inertia_kgm2),
+            )),
+    );
+    let trailer_origin = Vector::new(kingpin_local.x, 0.0, 0.0);
+    let i = &tr.inertia_kgm2;
+    let b = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(world_pose(trailer_origin))
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                Vector::new(-tr.cg_x_m, 0.0, tr.cg_height_m),
+                tr.tare_kg + tr.payload_kg,
+                Vector::new(i.xx, i.yy, i.zz),
+            )),
+    );
+    let pitch = RevoluteJointBuilder::new(Vector::Y)
+        .local_anchor1(kingpin_local - body_com)
+        .local_anchor2(Vector::ZERO)
+        .limits([-fw.pitch_limit_rad, fw.pitch_limit_rad])
+        .contacts_enabled(false);
+    let yaw = RevoluteJointBuilder::new(Vector::Z)
+        .local_anchor1(Vector::ZERO)
+        .local_anchor2(Vector::new(0.0, 0.0, fw.height_m))
+        .limits([-fw.yaw_limit_rad, fw.yaw_limit_rad])
+        .contacts_enabled(false);
+    world
+        .multibody_joints
+        .insert(tractor, p, pitch, true)
+        .ok_or_else(|| VehicleError::Build("fifth-wheel pitch joint rejected".into()))?;
+    world
+        .multibody_joints
+        .insert(p, b, yaw, true)
+        .ok_or_else(|| VehicleError::Build("articulation joint rejected".into()))?;
+    Ok((p, b))
+}
+
+/// The start speed on every body. Multibody links ignore `set_linvel` in the dynamics
+/// (docs/design/vehicle-physics.md §4.1), so the root's generalized velocity is written; every
+/// body's `set_linvel` as well, so that the first step's slips (read before rapier rebuilds the
+/// link velocities) see the same speed.
+fn set_initial_velocity(
+    world: &mut PhysicsWorld,
+    tractor: RigidBodyHandle,
+    bodies: [Option<RigidBodyHandle>; 3],
+    v0: Vector,
+) -> Result<(), VehicleError> {
+    if let Some(link) = world.multibody_joints.rigid_body_link(tractor).copied() {
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(link.multibody)
+            .ok_or_else(|| VehicleError::Build("multibody missing".into()))?;
+        let mut gv = mb.generalized_velocity_mut();
+        gv[0] = v0.x;
+        gv[1] = v0.y;
+        gv[2] = v0.z;
+    }
+    for h in bodies.into_iter().flatten() {
+        if let Some(rb) = world.bodies.get_mut(h) {
+            rb.set_linvel(v0, true);
+        }
+    }
+    Ok(())
 }
 
 /// Append the two wheel positions of one axle centred at `centre` (body frame, ground level),
