@@ -72,6 +72,42 @@ impl PlanFit {
     }
 }
 
+/// The heading the plan starts along at the tracking point P. The curvature map gives the
+/// curvature of P's own path, so the plan must start along P's velocity, not along the body
+/// (docs/design/controller.md §1); the options differ in how that direction is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadingSource {
+    /// The observation's heading: the course of P's velocity, its sideslip against the body
+    /// low-passed by the scenario's `course_filter_s` (the sensor's estimate).
+    #[default]
+    Observed,
+    /// The observed course with P's steady-state sideslip fed forward: the map gives β_ss(v, κ)
+    /// on the path's curvature at P's projection, less the part of it the road's bank carries
+    /// (κ − g·e/(√(1+e²)·v²)); heading = observed + β_ss − LP(β_ss), the low-pass with
+    /// `sideslip_filter_s`. The fast part of the sideslip comes from the feed-forward, the slow
+    /// part from the observed course, so a curvature change moves the heading at once and the
+    /// steady state stays the measured course on any road. The plain feed-forward (body + β_ss)
+    /// was tried: the flat-pad table misses what bank, crown and roll do to the real sideslip,
+    /// and the I-5 steer-axle RMS rose from 0.023 to 0.043 m.
+    SteadySideslip,
+    /// Body heading alone (right only where P's sideslip is zero).
+    Body,
+}
+
+/// See [`ClothoidConfig::sideslip_filter_s`].
+const DEFAULT_SIDESLIP_FILTER_S: f64 = 3.0;
+
+fn is_default_sideslip_filter(t: &f64) -> bool {
+    *t == DEFAULT_SIDESLIP_FILTER_S
+}
+
+impl HeadingSource {
+    fn is_observed(&self) -> bool {
+        *self == Self::Observed
+    }
+}
+
 /// docs/design/controller.md §3.3 fallback lookahead, used when classification is off:
 /// clamp(offset + gain·v, min, max).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -248,6 +284,15 @@ pub struct ClothoidConfig {
     /// the configs and hashes of runs made before the option existed stay the same.
     #[serde(skip_serializing_if = "PlanFit::is_r1")]
     pub plan: PlanFit,
+    /// Heading of the plan's start (see [`HeadingSource`]). Not written when `observed`, so
+    /// the configs and hashes of runs made before the option existed stay the same.
+    #[serde(skip_serializing_if = "HeadingSource::is_observed")]
+    pub heading: HeadingSource,
+    /// `steady_sideslip` only: time constant of the low-pass that hands the sideslip over from
+    /// the feed-forward to the observed course, s. Default 3 s [ENG], the observation's own
+    /// course filter (`course_filter_s`), so the two slow parts cancel in steady state.
+    #[serde(skip_serializing_if = "is_default_sideslip_filter")]
+    pub sideslip_filter_s: f64,
     /// Start curvature of an R1 plan (G1 solves it).
     pub kappa0_source: Kappa0Source,
     /// R1 only: preview τ_p in κ_cmd = κ0 + c·v·τ_p, at most 0.2 s [ENG]; each step uses
@@ -311,6 +356,8 @@ impl Default for ClothoidConfig {
             tracking_point: TrackingPoint::SteerAxle,
             curvature_map: CurvatureMapConfig::Kinematic,
             plan: PlanFit::R1,
+            heading: HeadingSource::Observed,
+            sideslip_filter_s: DEFAULT_SIDESLIP_FILTER_S,
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
@@ -344,6 +391,7 @@ impl ClothoidConfig {
 
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("preview_s", self.preview_s)?;
+        positive("sideslip_filter_s", self.sideslip_filter_s)?;
         non_negative("min_lookahead_time_s", self.min_lookahead_time_s)?;
         if !(0.0..=1.0).contains(&self.latency_compensation_s) {
             return Err(invalid(
@@ -416,6 +464,15 @@ impl ClothoidConfig {
     }
 }
 
+fn no_sideslip(point: &TrackingPoint) -> ControlError {
+    invalid(
+        "heading",
+        format!(
+            "`steady_sideslip` needs the curvature map's sideslip at {point:?} and this table has none: rebuild it with `truckbench lut build`, or use `observed`"
+        ),
+    )
+}
+
 /// Smallest and largest path curvature between s and s + length (five samples; highway
 /// curvature varies over tens of metres, the lookahead is ≤ 13.5 m).
 fn path_curvature_span(road: &crate::road::Road, s_m: f64, length_m: f64) -> (f64, f64) {
@@ -444,6 +501,9 @@ pub struct ClothoidController {
     map: Arc<dyn CurvatureToSteer>,
     wheelbase_m: f64,
     localiser: Localiser,
+    /// Projects the measured (not latency-predicted) point, for the steady-sideslip heading.
+    heading_localiser: Localiser,
+    sideslip_lp_rad: Option<f64>,
     classifier: SegmentClassifier,
     rate: LookaheadRateControl,
     lead: LeadFilter,
@@ -467,10 +527,17 @@ impl ClothoidController {
         geom.point_behind_steer_axle_m(&cfg.tracking_point)?;
         positive("geometry.wheelbase_m", geom.wheelbase_m)?;
         let map = cfg.curvature_map.build(geom, lut)?;
+        if cfg.heading == HeadingSource::SteadySideslip {
+            // Refuse a table without sideslip now rather than at the first step.
+            map.steady_sideslip_rad(&cfg.tracking_point, 10.0, 0.0)
+                .ok_or_else(|| no_sideslip(&cfg.tracking_point))?;
+        }
         Ok(Self {
             map,
             wheelbase_m: geom.wheelbase_m,
             localiser: Localiser::default(),
+            heading_localiser: Localiser::default(),
+            sideslip_lp_rad: None,
             classifier: SegmentClassifier::new(cfg.classification),
             rate: LookaheadRateControl::new(cfg.rate_control, cfg.classification.ranges),
             lead: LeadFilter::new(
@@ -542,6 +609,38 @@ impl ClothoidController {
             body_heading_rad: obs.body_heading_rad + turn,
             ..*obs
         }
+    }
+
+    /// The observation with the heading [`ClothoidConfig::heading`] asks for.
+    fn with_heading<'a>(&mut self, obs: &Observation<'a>) -> Result<Observation<'a>, ControlError> {
+        let heading_rad = match self.cfg.heading {
+            HeadingSource::Observed => return Ok(*obs),
+            HeadingSource::Body => obs.body_heading_rad,
+            HeadingSource::SteadySideslip => {
+                let pr = self
+                    .heading_localiser
+                    .locate(obs.road, obs.position, obs.heading_rad);
+                let rp = obs.road.eval(pr.s_m);
+                let v = obs.speed_mps.abs().max(0.1);
+                let e = rp.superelevation;
+                let kappa = rp.curvature_1pm - G_MPS2 * e / ((1.0 + e * e).sqrt() * v * v);
+                let point = &self.cfg.tracking_point;
+                let beta = self
+                    .map
+                    .steady_sideslip_rad(point, v, kappa)
+                    .ok_or_else(|| no_sideslip(point))?;
+                // Complementary: the feed-forward's fast part on top of the observed course,
+                // whose slow part is right on any road (bank, crown, load) where the flat-pad
+                // table is not.
+                let lp = self.sideslip_lp_rad.get_or_insert(beta);
+                *lp += (beta - *lp) * (CONTROL_PERIOD_S / self.cfg.sideslip_filter_s).min(1.0);
+                obs.heading_rad + beta - *lp
+            }
+        };
+        Ok(Observation {
+            heading_rad,
+            ..*obs
+        })
     }
 
     fn kappa0(&self, obs: &Observation) -> f64 {
@@ -666,7 +765,8 @@ impl ClothoidController {
 impl LateralController for ClothoidController {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         obs.check_pose(obs.heading_rad)?;
-        let predicted = self.predicted(obs);
+        let headed = self.with_heading(obs)?;
+        let predicted = self.predicted(&headed);
         let obs = &predicted;
         let v = obs.speed_mps;
         let pr = self

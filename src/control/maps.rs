@@ -18,6 +18,15 @@ pub struct SteerLookup {
 pub trait CurvatureToSteer: Send + Sync {
     fn steer_for(&self, point: &TrackingPoint, speed_mps: f64, curvature_1pm: f64) -> SteerLookup;
     fn curvature_for(&self, point: &TrackingPoint, speed_mps: f64, steer_rad: f64) -> f64;
+    /// Steady-state sideslip of the point on a path of this curvature: the angle from its body's
+    /// x axis to its velocity, rad (+ left). None when the map has no data for it (a table built
+    /// before sideslip was recorded).
+    fn steady_sideslip_rad(
+        &self,
+        point: &TrackingPoint,
+        speed_mps: f64,
+        curvature_1pm: f64,
+    ) -> Option<f64>;
 }
 
 /// Which map the clothoid controller uses.
@@ -122,6 +131,29 @@ impl KinematicMap {
         (kappa_p.signum() / r2.sqrt(), false)
     }
 
+    /// Distance of the point ahead of its body's no-slip axle (the tractor's rear axle, or the
+    /// trailer axle for the trailer CG), m; unknown geometry falls back to the axle itself.
+    fn ahead_of_axle_m(&self, point: &TrackingPoint) -> f64 {
+        let l = self.wheelbase_m;
+        match *point {
+            TrackingPoint::SteerAxle => l,
+            TrackingPoint::RearAxle => 0.0,
+            TrackingPoint::Centreline {
+                behind_steer_axle_m,
+            } => l - behind_steer_axle_m,
+            TrackingPoint::Hitch => self.hitch_ahead_of_rear_m.unwrap_or(0.0),
+            TrackingPoint::TrailerCg => self.trailer.map_or(0.0, |(lt, lcg)| lt - lcg),
+        }
+    }
+
+    /// sin β = d·κ_P: the velocity is normal to the radius from the turn centre, which lies on
+    /// the axle line.
+    fn sideslip_rad(&self, point: &TrackingPoint, kappa_p: f64) -> f64 {
+        (self.ahead_of_axle_m(point) * kappa_p)
+            .clamp(-1.0, 1.0)
+            .asin()
+    }
+
     fn point_curvature(&self, point: &TrackingPoint, kappa_rear: f64) -> f64 {
         let q = self.offset_sq_m2(point);
         if kappa_rear == 0.0 || q == 0.0 {
@@ -146,6 +178,15 @@ impl CurvatureToSteer for KinematicMap {
 
     fn curvature_for(&self, point: &TrackingPoint, _speed_mps: f64, steer_rad: f64) -> f64 {
         self.point_curvature(point, steer_rad.tan() / self.wheelbase_m)
+    }
+
+    fn steady_sideslip_rad(
+        &self,
+        point: &TrackingPoint,
+        _speed_mps: f64,
+        curvature_1pm: f64,
+    ) -> Option<f64> {
+        Some(self.sideslip_rad(point, curvature_1pm))
     }
 }
 
@@ -199,5 +240,41 @@ impl CurvatureToSteer for UndersteerMap {
             }
         }
         self.kinematic.point_curvature(point, k)
+    }
+
+    /// The kinematic sideslip: the understeer gradient alone does not say how the slip divides
+    /// between the axles.
+    fn steady_sideslip_rad(
+        &self,
+        point: &TrackingPoint,
+        _speed_mps: f64,
+        curvature_1pm: f64,
+    ) -> Option<f64> {
+        Some(self.kinematic.sideslip_rad(point, curvature_1pm))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kinematic_sideslip_points_each_velocity_normal_to_the_turn_radius() {
+        let map = KinematicMap::new(&ControlGeometry::tractor(3.5));
+        let kappa = 0.02;
+        let beta = |p: TrackingPoint| map.steady_sideslip_rad(&p, 10.0, kappa).unwrap();
+        assert_eq!(beta(TrackingPoint::RearAxle), 0.0);
+        // Steer axle: R_steer = L / sin δ and κ_P = 1/R_steer, so sin β = L·κ_P.
+        assert!((beta(TrackingPoint::SteerAxle) - (3.5 * kappa).asin()).abs() < 1e-15);
+        let mid = TrackingPoint::Centreline {
+            behind_steer_axle_m: 1.5,
+        };
+        assert!((beta(mid) - (2.0 * kappa).asin()).abs() < 1e-15);
+        // Odd in κ; the hitch 0.3 m ahead of the rear axle.
+        assert_eq!(
+            map.steady_sideslip_rad(&mid, 10.0, -kappa),
+            Some(-beta(mid))
+        );
+        assert!((beta(TrackingPoint::Hitch) - (0.3 * kappa).asin()).abs() < 1e-15);
     }
 }

@@ -35,7 +35,8 @@ pub use clothoid::{
 };
 pub use clothoid_controller::{
     CandidateConfig, ClothoidConfig, ClothoidController, ClothoidLimits, FallbackLookahead,
-    FrechetConfig, Kappa0Source, LeadConfig, PlanFit, RankingWeights, TangentialCheckConfig,
+    FrechetConfig, HeadingSource, Kappa0Source, LeadConfig, PlanFit, RankingWeights,
+    TangentialCheckConfig,
 };
 pub use external::{
     ExternalConfig, ExternalContext, ExternalController, PROTOCOL_VERSION, split_command_line,

@@ -120,6 +120,7 @@ struct PointLog {
     path: Vec<Point2<f64>>,
     yaw_rate_sum: f64,
     speed_sum: f64,
+    sideslip_sum: f64,
 }
 
 /// Run one cell (positive or negative steer) on a fresh plant.
@@ -288,6 +289,7 @@ fn run(
                     log.path.push(Point2::new(pos.x, pos.y));
                     log.yaw_rate_sum += body.angvel_radps.z;
                     log.speed_sum += v.x.hypot(v.y);
+                    log.sideslip_sum += crate::road::wrap_angle(v.y.atan2(v.x) - body.yaw_rad());
                 }
             }
             sums.speed_mps += state.speed_mps;
@@ -347,6 +349,7 @@ fn fit_point(log: &PointLog, measured: &Measured, p: &Procedure) -> PointResult 
         curvature_1pm,
         rms_residual_m,
         crosscheck_curvature_1pm: crosscheck,
+        sideslip_rad: (!log.path.is_empty()).then(|| log.sideslip_sum / n),
         flags,
     }
 }

@@ -20,10 +20,13 @@ use crate::control::{CurvatureToSteer, SteerLookup, TrackingPoint};
 use super::LutError;
 use super::table::LutTable;
 
-/// δ(|κ|) of one point at one speed: knots (κ, δ), both strictly ascending from (0, 0).
+/// δ(|κ|) of one point at one speed: knots (κ, δ), both strictly ascending from (0, 0); and the
+/// point's sideslip β(|κ|) on the same knots (from β = 0 on the straight), when every knot's cell
+/// recorded it.
 #[derive(Debug, Clone)]
 struct Curve {
     knots: Vec<(f64, f64)>,
+    sideslip: Option<Vec<(f64, f64)>>,
 }
 
 impl Curve {
@@ -34,6 +37,11 @@ impl Curve {
     /// δ at |κ| = `k`, clamped to the last knot beyond it.
     fn steer(&self, k: f64) -> f64 {
         interp(&self.knots, k, |p| p.0, |p| p.1)
+    }
+
+    /// β at |κ| = `k` for a left turn (odd in κ), clamped like [`Curve::steer`].
+    fn sideslip(&self, k: f64) -> Option<f64> {
+        Some(interp(self.sideslip.as_ref()?, k, |p| p.0, |p| p.1))
     }
 }
 
@@ -65,6 +73,7 @@ impl PointCurves {
         let mut curves = Vec::new();
         for row in &table.rows {
             let mut knots = vec![(0.0, 0.0)];
+            let mut sideslip = Some(vec![(0.0, 0.0)]);
             for cell in &row.cells {
                 let Some(k) = cell.trusted_curvature(index) else {
                     continue;
@@ -74,10 +83,16 @@ impl PointCurves {
                     break; // past the monotone part
                 }
                 knots.push((k, cell.steer_rad));
+                // Grid cells steer left, so their sideslip is already the left-turn value.
+                let beta = cell.points.get(index).and_then(|p| p.sideslip_rad);
+                sideslip = sideslip.zip(beta).map(|(mut b, beta)| {
+                    b.push((k, beta));
+                    b
+                });
             }
             if knots.len() > 1 {
                 speeds_mps.push(row.speed_mps);
-                curves.push(Curve { knots });
+                curves.push(Curve { knots, sideslip });
             }
         }
         Self { speeds_mps, curves }
@@ -108,6 +123,14 @@ struct Blend<'a> {
 impl Blend<'_> {
     fn steer(&self, k: f64) -> f64 {
         self.terms.iter().map(|(w, c)| w * c.steer(k)).sum()
+    }
+
+    /// Blended β(|κ|); None when a blended row has no sideslip.
+    fn sideslip(&self, k: f64) -> Option<f64> {
+        self.terms
+            .iter()
+            .map(|(w, c)| c.sideslip(k).map(|b| w * b))
+            .sum()
     }
 
     /// Largest |κ| inside every blended row.
@@ -270,6 +293,18 @@ impl CurvatureToSteer for LutMap {
         self.blend(point, speed_mps)
             .map_or(0.0, |b| b.curvature(steer_rad.abs()).copysign(steer_rad))
     }
+
+    fn steady_sideslip_rad(
+        &self,
+        point: &TrackingPoint,
+        speed_mps: f64,
+        curvature_1pm: f64,
+    ) -> Option<f64> {
+        let beta = self
+            .blend(point, speed_mps)?
+            .sideslip(curvature_1pm.abs())?;
+        Some(if curvature_1pm < 0.0 { -beta } else { beta })
+    }
 }
 
 #[cfg(test)]
@@ -310,6 +345,7 @@ mod tests {
                                     curvature_1pm: Some(kappa(x, v, d)),
                                     rms_residual_m: Some(0.0),
                                     crosscheck_curvature_1pm: kappa(x, v, d),
+                                    sideslip_rad: Some(model_sideslip(x, v, d)),
                                     flags: vec![],
                                 })
                                 .collect(),
@@ -338,8 +374,44 @@ mod tests {
 
     /// Rigid-body steady turning about a centre level with the rear axle, radius grown with v².
     fn model(x: f64, v: f64, d: f64) -> f64 {
-        let r_rear = (3.5 + 2e-3 * v * v) / d.tan();
-        1.0 / r_rear.hypot(3.5 - x)
+        1.0 / model_rear_radius(v, d).hypot(3.5 - x)
+    }
+
+    fn model_rear_radius(v: f64, d: f64) -> f64 {
+        (3.5 + 2e-3 * v * v) / d.tan()
+    }
+
+    /// The same turn's sideslip at x: the velocity is normal to the radius from the centre.
+    fn model_sideslip(x: f64, v: f64, d: f64) -> f64 {
+        ((3.5 - x) / model_rear_radius(v, d)).atan()
+    }
+
+    #[test]
+    fn sideslip_is_read_at_the_curvature_and_is_odd_in_it() {
+        let map = LutMap::new(&table(model));
+        let (x, v, d) = (1.5, 20.0, 1.0_f64.to_radians());
+        let point = TrackingPoint::Centreline {
+            behind_steer_axle_m: x,
+        };
+        let k = model(x, v, d);
+        let left = map.steady_sideslip_rad(&point, v, k).unwrap();
+        assert!((left - model_sideslip(x, v, d)).abs() < 1e-12, "{left}");
+        let right = map.steady_sideslip_rad(&point, v, -k).unwrap();
+        assert_eq!(right, -left);
+        assert_eq!(map.steady_sideslip_rad(&point, v, 0.0), Some(0.0));
+    }
+
+    #[test]
+    fn a_table_without_sideslip_answers_none() {
+        let mut t = table(model);
+        for c in t.rows.iter_mut().flat_map(|r| r.cells.iter_mut()) {
+            c.points[0].sideslip_rad = None;
+        }
+        let map = LutMap::new(&t);
+        assert_eq!(
+            map.steady_sideslip_rad(&TrackingPoint::SteerAxle, 20.0, 0.001),
+            None
+        );
     }
 
     #[test]

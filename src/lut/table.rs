@@ -121,6 +121,11 @@ pub struct PointResult {
     pub rms_residual_m: Option<f64>,
     /// Kinematic cross-check r/|v_P| (body yaw rate over point speed), signed.
     pub crosscheck_curvature_1pm: f64,
+    /// Mean sideslip of the point over the window: the angle from its body's x axis to its
+    /// velocity, rad (+ left). The clothoid controller's steady-sideslip heading reads it; tables
+    /// built before it was recorded carry none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sideslip_rad: Option<f64>,
     pub flags: Vec<PointFlag>,
 }
 

@@ -4,7 +4,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use truckbench::sim::{Prepared, Scenario, run};
+use truckbench::sim::{Prepared, RunOutput, Scenario, TraceSample, run};
 
 fn figure_eight(course_filter_s: f64) -> Scenario {
     serde_json::from_value(serde_json::json!({
@@ -20,6 +20,87 @@ fn figure_eight(course_filter_s: f64) -> Scenario {
     .unwrap()
 }
 
+/// The figure-eight with the tracking point on the drive axle and the given controller heading.
+fn figure_eight_drive_axle(heading: &str) -> Scenario {
+    serde_json::from_value(serde_json::json!({
+        "name": "figure_eight_drive_axle",
+        "road": "figure_eight",
+        "vehicle": "vehicles/tractor_semitrailer.json",
+        "lut": "vehicles/tractor_semitrailer.lut.json",
+        "start_station_m": 165.0,
+        "controller": {
+            "type": "clothoid",
+            "curvature_map": { "type": "lut" },
+            "heading": heading,
+            "tracking_point": { "type": "centreline", "behind_steer_axle_m": 3.5 }
+        },
+        "speed": { "type": "constant", "kmh": 40 },
+        "end_station_m": 700
+    }))
+    .unwrap()
+}
+
+fn tracked_rms_after(scenario: &Scenario, from_s: f64) -> f64 {
+    let out = run(&Prepared::new(scenario).unwrap(), &AtomicBool::new(false)).unwrap();
+    assert!(out.failures.is_empty(), "{:?}", out.failures);
+    rms_after(&out, from_s, |s| s.cte_tracking_m)
+}
+
+fn rms_after(out: &RunOutput, from_s: f64, cte: impl Fn(&TraceSample) -> f64) -> f64 {
+    let e: Vec<f64> = out
+        .trace
+        .samples
+        .iter()
+        .filter(|s| s.time_s > from_s)
+        .map(cte)
+        .collect();
+    (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+}
+
+#[test]
+fn sideslip_feed_forward_removes_the_drive_axle_offset_on_alternating_curves() {
+    // The lobes alternate faster than the 3 s course filter settles, so the observed heading
+    // lags P's sideslip at every curvature change (0.079 m tracked RMS when measured); the
+    // feed-forward from the table follows the path curvature at once (0.004 m).
+    let observed = tracked_rms_after(&figure_eight_drive_axle("observed"), 5.0);
+    let fed = tracked_rms_after(&figure_eight_drive_axle("steady_sideslip"), 5.0);
+    println!("drive-axle tracked RMS: observed {observed:.4} m, steady sideslip {fed:.4} m");
+    assert!(fed < 0.25 * observed, "{fed} vs {observed}");
+    assert!(fed < 0.02, "{fed}");
+}
+
+#[test]
+fn steady_sideslip_heading_refuses_a_table_without_sideslip() {
+    let dir = std::env::temp_dir().join(format!("truckbench-heading-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string("vehicles/tractor_semitrailer.lut.json").unwrap();
+    let mut table: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let obj = table.as_object_mut().unwrap();
+    obj.remove("content_sha256");
+    for row in obj["rows"].as_array_mut().unwrap() {
+        for cell in row["cells"].as_array_mut().unwrap() {
+            for p in cell["points"].as_array_mut().unwrap() {
+                p.as_object_mut().unwrap().remove("sideslip_rad");
+            }
+        }
+    }
+    let old = dir.join("old.lut.json");
+    std::fs::write(&old, serde_json::to_string(&table).unwrap()).unwrap();
+    let mut scenario = figure_eight_drive_axle("steady_sideslip");
+    scenario.lut = Some(old.display().to_string());
+    let e = Prepared::new(&scenario).err().map(|e| e.to_string());
+    assert!(
+        e.as_deref()
+            .is_some_and(|m| m.contains("heading") && m.contains("lut build")),
+        "{e:?}"
+    );
+    // The observed heading needs no sideslip from the table.
+    scenario.controller = figure_eight_drive_axle("observed").controller;
+    let ok = Prepared::new(&scenario).map(|_| ());
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(ok.is_ok(), "{:?}", ok.err().map(|e| e.to_string()));
+}
+
 fn steer_axle_rms_after(scenario: &Scenario, from_s: f64) -> f64 {
     let prep = Prepared::new(scenario).unwrap();
     let out = run(&prep, &AtomicBool::new(false)).unwrap();
@@ -32,14 +113,7 @@ fn steer_axle_rms_after(scenario: &Scenario, from_s: f64) -> f64 {
         .filter(|f| !f.contains("left its lane"))
         .collect();
     assert!(other.is_empty(), "{other:?}");
-    let e: Vec<f64> = out
-        .trace
-        .samples
-        .iter()
-        .filter(|s| s.time_s > from_s)
-        .map(|s| s.cte_steer_axle_m)
-        .collect();
-    (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+    rms_after(&out, from_s, |s| s.cte_steer_axle_m)
 }
 
 #[test]
