@@ -9,6 +9,14 @@ use nalgebra::{Point2, Point3, Vector2};
 
 use super::RoadError;
 
+/// Two passes of a road whose nearest nodes are this close (m) are one place passed twice,
+/// for the first global localisation: half a lane, far more than the 0.25 m by which the node
+/// grids of two laps can be offset, far less than the distance between two lanes.
+const SAME_PLACE_M: f64 = 1.0;
+/// Passes at one place whose directions differ by less than this (rad) are laps of one
+/// path, not branches of a crossing (the figure-eight's cross at 90°).
+const SAME_DIRECTION_RAD: f64 = 0.2;
+
 /// One centreline node. Every field is the value *at* `s_m`; evaluation between nodes
 /// uses quintic Hermite interpolation of position with these first and second derivatives,
 /// which makes position, heading and curvature continuous (C2).
@@ -303,8 +311,32 @@ impl Centreline {
 
     /// Closest point over the whole road. Use it once to acquire; afterwards use
     /// [`Self::project_near`] so the answer cannot jump to another branch.
+    ///
+    /// Where the road passes one place more than once (the laps of a circle or a figure-eight)
+    /// the nearest node is a coin toss between the passes, so this takes the first pass, by
+    /// station, that comes within [`SAME_PLACE_M`] of the nearest and runs closest to
+    /// `heading_rad` (within [`SAME_DIRECTION_RAD`]; the branches of a crossing differ by more): a run started on lap 1 is localised on lap 1 and sees
+    /// the whole road ahead, not the road's end one lap early.
     pub fn project_global(&self, p: Point2<f64>, heading_rad: f64) -> Projection {
-        self.project_in(p, heading_rad, 0, self.nodes.len() - 1)
+        let d = |n: &Node| (n.x_m - p.x).hypot(n.y_m - p.y);
+        let near_m = self.nodes.iter().map(d).fold(f64::INFINITY, f64::min);
+        let same_place = |n: &Node| d(n) <= near_m + SAME_PLACE_M;
+        let turn = |n: &Node| wrap_angle(n.heading_rad - heading_rad).abs();
+        let best_turn = self
+            .nodes
+            .iter()
+            .filter(|n| same_place(n))
+            .map(turn)
+            .fold(f64::INFINITY, f64::min);
+        let first = self
+            .nodes
+            .iter()
+            .position(|n| same_place(n) && turn(n) <= best_turn + SAME_DIRECTION_RAD);
+        match first {
+            // The window holds that pass's nearest node and no other pass's.
+            Some(i) => self.project_near(p, heading_rad, self.nodes[i].s_m, near_m + 2.0),
+            None => self.project_in(p, heading_rad, 0, self.nodes.len() - 1),
+        }
     }
 
     /// Closest point within `±window_m` of a previous station.

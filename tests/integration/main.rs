@@ -32,6 +32,7 @@ mod record_views;
 mod regression_cluster_shards;
 mod regression_curvature_recursion;
 mod regression_friction_zone_self_crossing;
+mod regression_global_localisation_first_lap;
 mod regression_input_bounds;
 mod regression_lane_change_fixed_lines;
 mod regression_lookahead_floor_keeps_class_width;
