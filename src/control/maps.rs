@@ -97,21 +97,17 @@ impl KinematicMap {
         }
     }
 
-    /// q for a point (m²); unknown geometry falls back to the rear axle (q = 0).
+    /// q for a point (m²): d² on the tractor (d = [`Self::ahead_of_axle_m`]); for the trailer
+    /// CG, the hitch radius, then the trailer-axle radius, then d along the trailer.
     fn offset_sq_m2(&self, point: &TrackingPoint) -> f64 {
-        let l = self.wheelbase_m;
+        let d = self.ahead_of_axle_m(point);
         match *point {
-            TrackingPoint::SteerAxle => l * l,
-            TrackingPoint::RearAxle => 0.0,
-            TrackingPoint::Centreline {
-                behind_steer_axle_m,
-            } => (l - behind_steer_axle_m).powi(2),
-            TrackingPoint::Hitch => self.hitch_ahead_of_rear_m.unwrap_or(0.0).powi(2),
             TrackingPoint::TrailerCg => {
                 let ch = self.hitch_ahead_of_rear_m.unwrap_or(0.0);
-                let (lt, lcg) = self.trailer.unwrap_or((0.0, 0.0));
-                ch * ch - lt * lt + (lt - lcg).powi(2)
+                let lt = self.trailer.map_or(0.0, |(lt, _)| lt);
+                ch * ch - lt * lt + d.powi(2)
             }
+            _ => d.powi(2),
         }
     }
 
@@ -146,14 +142,6 @@ impl KinematicMap {
         }
     }
 
-    /// sin β = d·κ_P: the velocity is normal to the radius from the turn centre, which lies on
-    /// the axle line.
-    fn sideslip_rad(&self, point: &TrackingPoint, kappa_p: f64) -> f64 {
-        (self.ahead_of_axle_m(point) * kappa_p)
-            .clamp(-1.0, 1.0)
-            .asin()
-    }
-
     fn point_curvature(&self, point: &TrackingPoint, kappa_rear: f64) -> f64 {
         let q = self.offset_sq_m2(point);
         if kappa_rear == 0.0 || q == 0.0 {
@@ -186,7 +174,13 @@ impl CurvatureToSteer for KinematicMap {
         _speed_mps: f64,
         curvature_1pm: f64,
     ) -> Option<f64> {
-        Some(self.sideslip_rad(point, curvature_1pm))
+        // sin β = d·κ_P: the velocity is normal to the radius from the turn centre, which lies
+        // on the axle line.
+        Some(
+            (self.ahead_of_axle_m(point) * curvature_1pm)
+                .clamp(-1.0, 1.0)
+                .asin(),
+        )
     }
 }
 
@@ -247,10 +241,11 @@ impl CurvatureToSteer for UndersteerMap {
     fn steady_sideslip_rad(
         &self,
         point: &TrackingPoint,
-        _speed_mps: f64,
+        speed_mps: f64,
         curvature_1pm: f64,
     ) -> Option<f64> {
-        Some(self.kinematic.sideslip_rad(point, curvature_1pm))
+        self.kinematic
+            .steady_sideslip_rad(point, speed_mps, curvature_1pm)
     }
 }
 
