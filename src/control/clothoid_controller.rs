@@ -102,6 +102,13 @@ fn is_default_sideslip_filter(t: &f64) -> bool {
     *t == DEFAULT_SIDESLIP_FILTER_S
 }
 
+/// See [`ClothoidConfig::sideslip_rate_share`].
+const DEFAULT_SIDESLIP_RATE_SHARE: f64 = 0.25;
+
+fn is_default_sideslip_rate_share(share: &f64) -> bool {
+    *share == DEFAULT_SIDESLIP_RATE_SHARE
+}
+
 impl HeadingSource {
     fn is_observed(&self) -> bool {
         *self == Self::Observed
@@ -293,6 +300,18 @@ pub struct ClothoidConfig {
     /// course filter (`course_filter_s`), so the two slow parts cancel in steady state.
     #[serde(skip_serializing_if = "is_default_sideslip_filter")]
     pub sideslip_filter_s: f64,
+    /// `steady_sideslip` only: the feed-forward reads β_ss at a curvature that follows the
+    /// path's no faster than this share of `limits.max_steer_rate_radps` moves P's curvature
+    /// (through the map, at the measured steer). A heading change makes the plan command a
+    /// curvature change of its own on top of the path's, so the feed-forward must leave the
+    /// actuator most of its rate. Default 0.25 [measured, tractor-semitrailer, rapier plant]:
+    /// ISO 3888-1 at 35 km/h holds the rate limit 2.55 s with no limit on the feed-forward,
+    /// 2.21 s at share 1, 1.21 s at 0.5, 0.41 s at 0.25, 0.35 s at 0.1 (0.31 s with the observed
+    /// heading: the path's quintic transitions ask for 0.64 rad/s of kinematic steer rate there,
+    /// 1.8× the actuator's 0.35 rad/s); FHWA at 80 km/h and the I-5 and I-84 runs are identical
+    /// at shares 0.25 to ∞, and at 0.1 FHWA fails at two more tracking points.
+    #[serde(skip_serializing_if = "is_default_sideslip_rate_share")]
+    pub sideslip_rate_share: f64,
     /// Start curvature of an R1 plan (G1 solves it).
     pub kappa0_source: Kappa0Source,
     /// R1 only: preview τ_p in κ_cmd = κ0 + c·v·τ_p, at most 0.2 s [ENG]; each step uses
@@ -358,6 +377,7 @@ impl Default for ClothoidConfig {
             plan: PlanFit::R1,
             heading: HeadingSource::Observed,
             sideslip_filter_s: DEFAULT_SIDESLIP_FILTER_S,
+            sideslip_rate_share: DEFAULT_SIDESLIP_RATE_SHARE,
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
@@ -392,6 +412,7 @@ impl ClothoidConfig {
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("preview_s", self.preview_s)?;
         positive("sideslip_filter_s", self.sideslip_filter_s)?;
+        positive("sideslip_rate_share", self.sideslip_rate_share)?;
         non_negative("min_lookahead_time_s", self.min_lookahead_time_s)?;
         if !(0.0..=1.0).contains(&self.latency_compensation_s) {
             return Err(invalid(
@@ -495,6 +516,15 @@ struct Candidate {
     cost: f64,
 }
 
+/// State of the steady-sideslip heading ([`HeadingSource::SteadySideslip`]).
+#[derive(Debug, Default)]
+struct SideslipFeedForward {
+    /// P's curvature as fast as the steering can follow the path's, 1/m.
+    kappa_1pm: Option<f64>,
+    /// Low-passed feed-forward sideslip, rad.
+    lp_rad: Option<f64>,
+}
+
 /// The clothoid controller's state and reusable buffers.
 pub struct ClothoidController {
     cfg: ClothoidConfig,
@@ -503,7 +533,7 @@ pub struct ClothoidController {
     localiser: Localiser,
     /// Projects the measured (not latency-predicted) point, for the steady-sideslip heading.
     heading_localiser: Localiser,
-    sideslip_lp_rad: Option<f64>,
+    sideslip: SideslipFeedForward,
     classifier: SegmentClassifier,
     rate: LookaheadRateControl,
     lead: LeadFilter,
@@ -537,7 +567,7 @@ impl ClothoidController {
             wheelbase_m: geom.wheelbase_m,
             localiser: Localiser::default(),
             heading_localiser: Localiser::default(),
-            sideslip_lp_rad: None,
+            sideslip: SideslipFeedForward::default(),
             classifier: SegmentClassifier::new(cfg.classification),
             rate: LookaheadRateControl::new(cfg.rate_control, cfg.classification.ranges),
             lead: LeadFilter::new(
@@ -625,14 +655,25 @@ impl ClothoidController {
                 let e = rp.superelevation;
                 let kappa = rp.curvature_1pm - G_MPS2 * e / ((1.0 + e * e).sqrt() * v * v);
                 let point = &self.cfg.tracking_point;
+                // P's sideslip follows its curvature, which cannot change faster than the
+                // steering lets it (see `sideslip_rate_share`).
+                let steer_rad = obs.steer_measured_rad;
+                let step_rad = self.cfg.limits.max_steer_rate_radps * CONTROL_PERIOD_S;
+                let reach_1pm = (self.map.curvature_for(point, v, steer_rad + step_rad)
+                    - self.map.curvature_for(point, v, steer_rad - step_rad))
+                .abs()
+                    / 2.0
+                    * self.cfg.sideslip_rate_share;
+                let k = self.sideslip.kappa_1pm.get_or_insert(kappa);
+                *k += (kappa - *k).clamp(-reach_1pm, reach_1pm);
                 let beta = self
                     .map
-                    .steady_sideslip_rad(point, v, kappa)
+                    .steady_sideslip_rad(point, v, *k)
                     .ok_or_else(|| no_sideslip(point))?;
                 // Complementary: the feed-forward's fast part on top of the observed course,
                 // whose slow part is right on any road (bank, crown, load) where the flat-pad
                 // table is not.
-                let lp = self.sideslip_lp_rad.get_or_insert(beta);
+                let lp = self.sideslip.lp_rad.get_or_insert(beta);
                 *lp += (beta - *lp) * (CONTROL_PERIOD_S / self.cfg.sideslip_filter_s).min(1.0);
                 obs.heading_rad + beta - *lp
             }

@@ -101,6 +101,39 @@ fn steady_sideslip_heading_refuses_a_table_without_sideslip() {
     assert!(ok.is_ok(), "{:?}", ok.err().map(|e| e.to_string()));
 }
 
+/// Time the steering spends at its angle or rate limit on ISO 3888-1 at 35 km/h.
+fn iso_saturated_s(sideslip_rate_share: f64) -> f64 {
+    let scenario: Scenario = serde_json::from_value(serde_json::json!({
+        "name": "iso_heading",
+        "road": "iso3888_1",
+        "vehicle": "vehicles/tractor_semitrailer.json",
+        "lut": "vehicles/tractor_semitrailer.lut.json",
+        "controller": {
+            "type": "clothoid",
+            "curvature_map": { "type": "lut" },
+            "heading": "steady_sideslip",
+            "sideslip_rate_share": sideslip_rate_share
+        },
+        "speed": { "type": "constant", "kmh": 35 }
+    }))
+    .unwrap();
+    let out = run(&Prepared::new(&scenario).unwrap(), &AtomicBool::new(false)).unwrap();
+    assert!(out.failures.is_empty(), "{:?}", out.failures);
+    out.metrics.unwrap().steer_saturated_s
+}
+
+#[test]
+fn sideslip_feed_forward_leaves_the_actuator_its_rate_on_quick_curvature_changes() {
+    // The ISO path's quintic transitions change curvature faster than the steering can; fed
+    // forward at once, the sideslip's heading jump held the rate limit 2.55 s (measured), at a
+    // quarter of the steering's rate 0.41 s (the observed heading: 0.31 s).
+    let unlimited = iso_saturated_s(1e9);
+    let default = iso_saturated_s(0.25);
+    println!("ISO 3888-1 saturated: unlimited {unlimited:.2} s, share 0.25 {default:.2} s");
+    assert!(default < 0.3 * unlimited, "{default} vs {unlimited}");
+    assert!(default < 0.6, "{default}");
+}
+
 fn steer_axle_rms_after(scenario: &Scenario, from_s: f64) -> f64 {
     let prep = Prepared::new(scenario).unwrap();
     let out = run(&prep, &AtomicBool::new(false)).unwrap();
