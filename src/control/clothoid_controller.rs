@@ -79,8 +79,9 @@ impl PlanFit {
 #[serde(rename_all = "snake_case")]
 pub enum HeadingSource {
     /// The observation's heading: the course of P's velocity, its sideslip against the body
-    /// low-passed by the scenario's `course_filter_s` (the sensor's estimate).
-    #[default]
+    /// low-passed by the scenario's `course_filter_s` (the sensor's estimate). It lags P's
+    /// sideslip at every curvature change: on the figure-eight at 40 km/h the drive axle tracks
+    /// with 0.078 m RMS against 0.005 m for `steady_sideslip`.
     Observed,
     /// The observed course with P's steady-state sideslip fed forward: the map gives β_ss(v, κ)
     /// on the path's curvature at P's projection, less the part of it the road's bank carries
@@ -89,7 +90,12 @@ pub enum HeadingSource {
     /// part from the observed course, so a curvature change moves the heading at once and the
     /// steady state stays the measured course on any road. The plain feed-forward (body + β_ss)
     /// was tried: the flat-pad table misses what bank, crown and roll do to the real sideslip,
-    /// and the I-5 steer-axle RMS rose from 0.023 to 0.043 m.
+    /// and the I-5 steer-axle RMS rose from 0.023 to 0.043 m. On a curvature step with no
+    /// transition it rings the steering: entering a 400 m circle at 80 km/h, the semitrailer's
+    /// command swings −0.034 to +0.063 rad around the steady 0.011 rad and holds the rate limit
+    /// 0.68 s (observed heading: 0 s), although its CTE peak is half the observed heading's
+    /// (0.072 against 0.161 m). The default (before results schema 4 it was `observed`).
+    #[default]
     SteadySideslip,
     /// Body heading alone (right only where P's sideslip is zero).
     Body,
@@ -110,8 +116,8 @@ fn is_default_sideslip_rate_share(share: &f64) -> bool {
 }
 
 impl HeadingSource {
-    fn is_observed(&self) -> bool {
-        *self == Self::Observed
+    fn is_default(&self) -> bool {
+        *self == Self::default()
     }
 }
 
@@ -291,9 +297,9 @@ pub struct ClothoidConfig {
     /// the configs and hashes of runs made before the option existed stay the same.
     #[serde(skip_serializing_if = "PlanFit::is_r1")]
     pub plan: PlanFit,
-    /// Heading of the plan's start (see [`HeadingSource`]). Not written when `observed`, so
-    /// the configs and hashes of runs made before the option existed stay the same.
-    #[serde(skip_serializing_if = "HeadingSource::is_observed")]
+    /// Heading of the plan's start (see [`HeadingSource`]). Not written at the default; results
+    /// schema 4 reads an older config without it as `observed`, what that run used.
+    #[serde(skip_serializing_if = "HeadingSource::is_default")]
     pub heading: HeadingSource,
     /// `steady_sideslip` only: time constant of the low-pass that hands the sideslip over from
     /// the feed-forward to the observed course, s. Default 3 s [ENG], the observation's own
@@ -335,14 +341,15 @@ pub struct ClothoidConfig {
     /// scale is L/v, and it must stay well above the steering actuator's delay and lag
     /// (0.15 s), which the published 6–13 m (0.3–0.6 s at 80 km/h) do not.
     ///
-    /// Measured on the rapier semitrailer, FHWA lane change at 80 km/h on its fixed lane lines
-    /// (minimum margin of any body corner, tracking point 0 / 1.5 / 3.5 m behind the steer
-    /// axle): 0 s −0.37 / −0.60 / −1.02 m, 1.0 s −0.19 / −0.36 / −0.63 m, 1.6 s with
-    /// `latency_compensation_s` 0.45 and `lead.tau_zero_s` 0.8 +0.18 / +0.16 / +0.07 m. The
-    /// longer lookahead costs the curved roads: 1.0 s everywhere raises the I-5 steer-axle RMS
-    /// from 0.023 to 0.061 m and ISO 3888-1 leaves its cones, because the stiffness of the
-    /// position loop falls as 1/L². So the default stays 0 and `suites/paper.json`
-    /// sets 1.0 s for the FHWA runs only.
+    /// Measured on the rapier semitrailer with the steady-sideslip heading, FHWA lane change at
+    /// 80 km/h on its fixed lane lines, worst body-corner margin over tracking points 0–3.5 m
+    /// behind the steer axle (negative = out of the lane; the trailer's rear corner, which
+    /// swings wider the further back the tracked point): 1.0 s −0.31 m (tracking points
+    /// 2.0–3.5 m out), 1.5 s +0.000 m, 1.8 s +0.17 m, 1.9 s +0.22 m, **2.0 s +0.24 m**, 2.1 s
+    /// +0.21 m, 2.5 s +0.08 m (the plan now cuts the change). The longer lookahead costs the
+    /// curved roads: 2.0 s everywhere raises the I-5 steer-axle RMS from 0.017 to 0.26 m and
+    /// (1.0 s) ISO 3888-1 leaves its cones, because the stiffness of the position loop falls as
+    /// 1/L². So the default stays 0 and the shipped suites set 2.0 s for the FHWA runs only.
     pub min_lookahead_time_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
@@ -375,7 +382,7 @@ impl Default for ClothoidConfig {
             tracking_point: TrackingPoint::SteerAxle,
             curvature_map: CurvatureMapConfig::Kinematic,
             plan: PlanFit::R1,
-            heading: HeadingSource::Observed,
+            heading: HeadingSource::default(),
             sideslip_filter_s: DEFAULT_SIDESLIP_FILTER_S,
             sideslip_rate_share: DEFAULT_SIDESLIP_RATE_SHARE,
             kappa0_source: Kappa0Source::Commanded,

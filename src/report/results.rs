@@ -16,11 +16,33 @@ use crate::sim::{Event, Scenario};
 
 /// Bump when a field changes meaning or is removed.
 /// 3: every run field typed (a field that cannot be written is an error, never `null`).
-pub const SCHEMA_VERSION: u32 = 3;
+/// 4: a clothoid config without `heading` means `steady_sideslip` (the default since schema 4;
+/// before, `observed`).
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
-/// untyped JSON, so shards of an older build still merge.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [2, SCHEMA_VERSION];
+/// untyped JSON, schema 3 left out the clothoid `heading` when `observed`; both are read as they
+/// meant, so shards of an older build still merge.
+pub const READABLE_SCHEMA_VERSIONS: [u32; 3] = [2, 3, SCHEMA_VERSION];
+
+/// Before schema 4 a clothoid config without `heading` ran with the observed heading: say so,
+/// since the default is now `steady_sideslip`.
+fn name_the_old_default_heading(results: &mut Value) {
+    let Some(runs) = results.get_mut("runs").and_then(Value::as_array_mut) else {
+        return;
+    };
+    for run in runs {
+        let Some(ctrl) = run
+            .pointer_mut("/config/controller")
+            .and_then(Value::as_object_mut)
+        else {
+            continue;
+        };
+        if ctrl.get("type").and_then(Value::as_str) == Some("clothoid") {
+            ctrl.entry("heading").or_insert_with(|| "observed".into());
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -133,7 +155,11 @@ impl SuiteResults {
                 readable: READABLE_SCHEMA_VERSIONS.to_vec(),
             });
         }
-        serde_json::from_str(&text).map_err(parse_err)
+        let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;
+        if found < 4 {
+            name_the_old_default_heading(&mut value);
+        }
+        serde_json::from_value(value).map_err(parse_err)
     }
 
     /// Combine shards of one suite; a scenario present twice is an error (overlapping shards).

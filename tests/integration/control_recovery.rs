@@ -93,14 +93,22 @@ fn circle_400m_at_80_kmh_holds_without_steer_rate_chatter() {
         let out = drive(vehicle, "circle_r400", 80.0, 0.0, 40.0);
         let s = &out.trace.samples;
         assert!(out.failures.is_empty(), "{:?}", out.failures);
-        // Entry transient: the 100 m run-in and the curve entry, about 8 s at 80 km/h.
+        // Entry transient: the 100 m run-in and the curve entry, about 8 s at 80 km/h. The
+        // entry is a curvature step, which the steady-sideslip feed-forward meets with a
+        // steering transient that may touch the rate limit (0.68 s for the semitrailer); chatter
+        // is what stays once the truck is on the circle.
+        let settled = |t: f64| t > 12.0;
         let rates: Vec<f64> = s
             .windows(2)
-            .filter(|w| w[1].time_s > 12.0)
+            .filter(|w| settled(w[1].time_s))
             .map(|w| (w[1].steer_cmd_rad - w[0].steer_cmd_rad) / (w[1].time_s - w[0].time_s))
             .collect();
         let rms = (rates.iter().map(|r| r * r).sum::<f64>() / rates.len() as f64).sqrt();
-        let saturated_s = s.iter().filter(|x| x.controller.rate_saturated).count() as f64 * 0.01;
+        let saturated_s = s
+            .iter()
+            .filter(|x| settled(x.time_s) && x.controller.rate_saturated)
+            .count() as f64
+            * 0.01;
         println!("{vehicle}: steer-rate RMS {rms:.4} rad/s, rate limit active {saturated_s:.2} s");
         assert!(rms < 0.01, "{vehicle}: steer-rate RMS {rms} rad/s");
         assert_eq!(

@@ -1,10 +1,12 @@
 //! Typed results: a schema-2 results file (written by the build before results were typed, the
 //! `quick` suite) still reads and merges, its numbers land in the typed fields unchanged, and
-//! the report rendered from it is the one that build rendered.
+//! the report rendered from it is the one that build rendered. Files older than schema 4 name
+//! the heading their clothoid runs used, since the default changed.
 
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
+use truckbench::control::{ControllerConfig, HeadingSource};
 use truckbench::report::results::{SCHEMA_VERSION, SuiteResults};
 use truckbench::runner::merge_dirs;
 
@@ -39,9 +41,16 @@ fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
             run.name
         );
     }
-    // Written back, the typed results are the schema-2 file but for the version.
+    // Written back, the typed results are the schema-2 file but for the version and the
+    // heading its clothoid runs used, now written out.
     let mut written = serde_json::to_value(&typed).unwrap();
     let mut expected = raw;
+    for run in expected["runs"].as_array_mut().unwrap() {
+        let ctrl = run["config"]["controller"].as_object_mut().unwrap();
+        assert_eq!(ctrl["type"], "clothoid");
+        assert!(!ctrl.contains_key("heading"));
+        ctrl.insert("heading".into(), "observed".into());
+    }
     for v in [&mut written, &mut expected] {
         v.as_object_mut().unwrap().remove("schema_version");
     }
@@ -49,7 +58,7 @@ fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
 }
 
 #[test]
-fn merging_a_schema_2_shard_writes_schema_3_and_the_same_report() {
+fn merging_a_schema_2_shard_writes_the_current_schema_and_the_same_report() {
     let out = fresh_dir("merge");
     let (merged, gaps) = merge_dirs(&[fixture_dir()], &out).unwrap();
     assert!(gaps.is_empty());
@@ -72,8 +81,33 @@ fn unreadable_schema_version_is_refused_naming_the_versions_read() {
     std::fs::write(&path, raw.to_string()).unwrap();
     let err = SuiteResults::read(&path).unwrap_err().to_string();
     assert!(
-        err.contains("schema version 1") && err.contains("[2, 3]"),
+        err.contains("schema version 1") && err.contains("[2, 3, 4]"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn first_heading(raw: &Value, test: &str) -> HeadingSource {
+    let dir = fresh_dir(test);
+    let path = dir.join("results.json");
+    std::fs::write(&path, raw.to_string()).unwrap();
+    let typed = SuiteResults::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    match &typed.runs[0].config.controller {
+        ControllerConfig::Clothoid(c) => c.heading,
+        other => panic!("fixture run is not clothoid: {other:?}"),
+    }
+}
+
+#[test]
+fn clothoid_run_without_heading_reads_as_observed_before_schema_4_and_as_the_default_after() {
+    let mut raw = raw_fixture();
+    raw["schema_version"] = 3.into();
+    assert_eq!(first_heading(&raw, "heading3"), HeadingSource::Observed);
+    raw["schema_version"] = 4.into();
+    assert_eq!(
+        first_heading(&raw, "heading4"),
+        HeadingSource::SteadySideslip
+    );
+    assert_eq!(HeadingSource::default(), HeadingSource::SteadySideslip);
 }
