@@ -2,8 +2,8 @@
 //! or a failing scenario never loses finished work), then the report.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 use std::time::Instant;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -361,41 +361,21 @@ impl<'a> CheckedSuite<'a> {
         opts: &RunOptions,
         interrupt: &AtomicBool,
     ) -> Result<SuiteOutcome, RunnerError> {
-        let suite = self.suite;
-        let out_dir = opts.out_dir.clone();
-        std::fs::create_dir_all(&out_dir).map_err(|e| RunnerError::OutDir {
+        let out_dir = &opts.out_dir;
+        std::fs::create_dir_all(out_dir).map_err(|e| RunnerError::OutDir {
             path: out_dir.clone(),
             source: e,
         })?;
-        let _lock = lock_out_dir(&out_dir)?;
-        let mut pending: Vec<String> = self.selected.iter().map(|s| s.name.clone()).collect();
-        pending.sort();
-        let recordings = plan_recordings(&self.planned, &opts.rerun, &out_dir)?;
-
-        let physics_dt_s = self.planned.first().map_or(0.001, |p| p.0.physics.dt_s);
-        let results = Mutex::new(SuiteResults {
-            schema_version: report::results::SCHEMA_VERSION,
-            suite: suite.name.clone(),
-            description: suite.description.clone(),
-            truckbench_version: env!("CARGO_PKG_VERSION").into(),
-            // Recorded by build.rs: the commit built from, `-dirty` when tracked files differed.
-            git_revision: env!("TRUCKBENCH_GIT_REVISION").into(),
-            physics_dt_s,
-            shard: self.shard.map(|s| format!("{}/{}", s.index, s.count)),
-            report: suite.report.clone(),
-            scenarios: suite.scenarios.iter().map(|s| s.name.clone()).collect(),
-            runs: Vec::new(),
-            not_finished: pending,
-            timing: TimingSection {
-                machine: machine(),
-                jobs: opts.jobs,
-                ..Default::default()
-            },
-        });
+        let _lock = lock_out_dir(out_dir)?;
+        let shared = Workers {
+            opts,
+            interrupt,
+            recordings: plan_recordings(&self.planned, &opts.rerun, out_dir)?,
+            results: Mutex::new(self.initial_results(opts)),
+            errors: Mutex::new(Vec::new()),
+        };
         // Written before any physics runs: a shard killed from here on reads as incomplete.
-        if let Ok(res) = results.lock() {
-            res.write(&out_dir)?;
-        }
+        locked(&shared.results).write(out_dir)?;
         let multi = MultiProgress::new();
         if !opts.progress {
             multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -410,119 +390,150 @@ impl<'a> CheckedSuite<'a> {
                 jobs: opts.jobs,
                 source: e,
             })?;
-        let errors: Mutex<Vec<RunnerError>> = Mutex::new(Vec::new());
-        let push_error = |e: RunnerError| {
-            if let Ok(mut v) = errors.lock() {
-                v.push(e);
-            }
-        };
         pool.install(|| {
             self.planned.par_iter().for_each(|(scenario, key)| {
-                // Held until this scenario is done with its road; the last lease drops it.
-                let lease = self.roads.lease(key);
                 if interrupt.load(Ordering::Relaxed) {
                     return;
                 }
                 let bar = multi.add(ProgressBar::new(100));
                 bar.set_style(style.clone());
                 bar.set_prefix(scenario.name.clone());
-                let prep = match lease
-                    .get()
-                    .and_then(|road| Prepared::on_road(scenario, road, &self.luts))
-                {
-                    Ok(p) => p,
-                    Err(e) => {
-                        bar.abandon_with_message("set-up failed");
-                        push_error(RunnerError::Setup {
-                            scenario: scenario.name.clone(),
-                            source: e,
-                        });
-                        return;
-                    }
-                };
-                let outcome = crate::sim::run_with_progress(&prep, interrupt, |frac| {
-                    bar.set_position((frac * 100.0) as u64)
-                });
-                let out = match outcome {
-                    Ok(o) => o,
-                    Err(e) => {
-                        bar.abandon_with_message("error");
-                        push_error(e.into());
-                        return;
-                    }
-                };
-                if out.interrupted {
-                    bar.abandon_with_message("interrupted");
-                    return;
-                }
-                // A failed run says why: its first failure (e.g. the first lane departure).
-                bar.finish_with_message(match out.failures.first() {
-                    None => "passed".to_string(),
-                    Some(first) => format!("FAILED: {first}"),
-                });
-                let row = run_result(&prep, &out);
-                let footer = footer_for(&prep);
-                let mut side_errors: Vec<RunnerError> = Vec::new();
-                // Results first: plots and recordings are extras that must never cost the numbers.
-                if let Ok(mut res) = results.lock() {
-                    res.not_finished.retain(|n| n != &row.name);
-                    res.runs.push(row);
-                    res.runs.sort_by(|a, b| a.name.cmp(&b.name));
-                    res.timing.runs.insert(
-                        prep.scenario.name.clone(),
-                        serde_json::to_value(out.timing).unwrap_or_default(),
-                    );
-                    if let Err(e) = res.write(&out_dir) {
-                        side_errors.push(e.into());
-                    }
-                }
-                // A run that ended before its first sample (a controller that failed at once)
-                // has nothing to plot; its event is in the results.
-                if suite.report.run_plots && !out.trace.samples.is_empty() {
-                    let plots = out_dir.join("plots");
-                    if let Err(e) = std::fs::create_dir_all(&plots)
-                        .map_err(|e| ReportError::Io {
-                            path: plots.clone(),
-                            source: e,
-                        })
-                        .and_then(|_| {
-                            report::plots::plot_run(
-                                &out.trace,
-                                &prep.road,
-                                &plots,
-                                &prep.scenario.name,
-                                &footer,
-                            )
-                            .map(|_| ())
-                        })
-                    {
-                        side_errors.push(e.into());
-                    }
-                }
-                if let Some(file) = opts.trace.relative_path(&prep.scenario.name) {
-                    match export::write_trace(&out.trace, opts.trace, &out_dir.join(&file)) {
-                        // Listed from the next write of results.json on (at the latest the
-                        // final one), so a listed trace file always exists.
-                        Ok(()) => {
-                            if let Ok(mut res) = results.lock()
-                                && let Some(r) =
-                                    res.runs.iter_mut().find(|r| r.name == prep.scenario.name)
-                            {
-                                r.trace_file = Some(file.to_string_lossy().replace('\\', "/"));
-                            }
-                        }
-                        Err(e) => side_errors.push(e.into()),
-                    }
-                }
-                if let Err(e) = record(&recordings, &opts.rerun, &out_dir, &prep, &out) {
-                    side_errors.push(e.into());
-                }
-                if let Ok(mut v) = errors.lock() {
-                    v.extend(side_errors);
-                }
+                self.run_scenario(&shared, scenario, key, &bar);
             });
         });
-        let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+        self.finish(shared)
+    }
+
+    /// The results file before any run: every selected scenario not finished.
+    fn initial_results(&self, opts: &RunOptions) -> SuiteResults {
+        let suite = self.suite;
+        let mut pending: Vec<String> = self.selected.iter().map(|s| s.name.clone()).collect();
+        pending.sort();
+        SuiteResults {
+            schema_version: report::results::SCHEMA_VERSION,
+            suite: suite.name.clone(),
+            description: suite.description.clone(),
+            truckbench_version: env!("CARGO_PKG_VERSION").into(),
+            // Recorded by build.rs: the commit built from, `-dirty` when tracked files differed.
+            git_revision: env!("TRUCKBENCH_GIT_REVISION").into(),
+            physics_dt_s: self.planned.first().map_or(0.001, |p| p.0.physics.dt_s),
+            shard: self.shard.map(|s| format!("{}/{}", s.index, s.count)),
+            report: suite.report.clone(),
+            scenarios: suite.scenarios.iter().map(|s| s.name.clone()).collect(),
+            runs: Vec::new(),
+            not_finished: pending,
+            timing: TimingSection {
+                machine: machine(),
+                jobs: opts.jobs,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// One worker's scenario: set up on its road, simulate, then its results, then the extras.
+    fn run_scenario(
+        &self,
+        workers: &Workers,
+        scenario: &Scenario,
+        key: &RoadKey,
+        bar: &ProgressBar,
+    ) {
+        // Held until this scenario is done with its road; the last lease drops it.
+        let lease = self.roads.lease(key);
+        let prep = match lease
+            .get()
+            .and_then(|road| Prepared::on_road(scenario, road, &self.luts))
+        {
+            Ok(p) => p,
+            Err(e) => {
+                bar.abandon_with_message("set-up failed");
+                workers.push_errors([RunnerError::Setup {
+                    scenario: scenario.name.clone(),
+                    source: e,
+                }]);
+                return;
+            }
+        };
+        let outcome = crate::sim::run_with_progress(&prep, workers.interrupt, |frac| {
+            bar.set_position((frac * 100.0) as u64)
+        });
+        let out = match outcome {
+            Ok(o) => o,
+            Err(e) => {
+                bar.abandon_with_message("error");
+                workers.push_errors([e.into()]);
+                return;
+            }
+        };
+        if out.interrupted {
+            bar.abandon_with_message("interrupted");
+            return;
+        }
+        // A failed run says why: its first failure (e.g. the first lane departure).
+        bar.finish_with_message(match out.failures.first() {
+            None => "passed".to_string(),
+            Some(first) => format!("FAILED: {first}"),
+        });
+        // Results first: plots and recordings are extras that must never cost the numbers.
+        let mut errors = workers.store(&prep, &out);
+        errors.extend(self.extras(workers, &prep, &out));
+        workers.push_errors(errors);
+    }
+
+    /// A finished run's plots, trace file and recording.
+    fn extras(&self, workers: &Workers, prep: &Prepared, out: &RunOutput) -> Vec<RunnerError> {
+        let opts = workers.opts;
+        let mut errors: Vec<RunnerError> = Vec::new();
+        // A run that ended before its first sample (a controller that failed at once) has
+        // nothing to plot; its event is in the results.
+        if self.suite.report.run_plots && !out.trace.samples.is_empty() {
+            let plots = opts.out_dir.join("plots");
+            if let Err(e) = std::fs::create_dir_all(&plots)
+                .map_err(|e| ReportError::Io {
+                    path: plots.clone(),
+                    source: e,
+                })
+                .and_then(|_| {
+                    report::plots::plot_run(
+                        &out.trace,
+                        &prep.road,
+                        &plots,
+                        &prep.scenario.name,
+                        &footer_for(prep),
+                    )
+                    .map(|_| ())
+                })
+            {
+                errors.push(e.into());
+            }
+        }
+        if let Some(file) = opts.trace.relative_path(&prep.scenario.name) {
+            match export::write_trace(&out.trace, opts.trace, &opts.out_dir.join(&file)) {
+                // Listed from the next write of results.json on (at the latest the final one),
+                // so a listed trace file always exists.
+                Ok(()) => {
+                    let mut res = locked(&workers.results);
+                    if let Some(r) = res.runs.iter_mut().find(|r| r.name == prep.scenario.name) {
+                        r.trace_file = Some(file.to_string_lossy().replace('\\', "/"));
+                    }
+                }
+                Err(e) => errors.push(e.into()),
+            }
+        }
+        if let Err(e) = record(&workers.recordings, &opts.rerun, &opts.out_dir, prep, out) {
+            errors.push(e.into());
+        }
+        errors
+    }
+
+    /// The final results (every selected scenario without a row is not finished) and the
+    /// report; the first error any worker met, after both are written.
+    fn finish(&self, workers: Workers) -> Result<SuiteOutcome, RunnerError> {
+        let out_dir = workers.opts.out_dir.clone();
+        let mut results = workers
+            .results
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner);
         results.timing.total_wall_s = self.started.elapsed().as_secs_f64();
         let mut not_finished: Vec<String> = self
             .selected
@@ -534,7 +545,10 @@ impl<'a> CheckedSuite<'a> {
         results.not_finished = not_finished;
         results.write(&out_dir)?;
         let figure_errors = report::write_report(&results, &out_dir)?;
-        let mut errors = errors.into_inner().unwrap_or_else(|p| p.into_inner());
+        let mut errors = workers
+            .errors
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner);
         errors.extend(figure_errors.into_iter().map(RunnerError::from));
         if let Some(e) = errors.into_iter().next() {
             return Err(e);
@@ -542,10 +556,51 @@ impl<'a> CheckedSuite<'a> {
         Ok(SuiteOutcome {
             results,
             out_dir,
-            interrupted: interrupt.load(Ordering::Relaxed),
+            interrupted: workers.interrupt.load(Ordering::Relaxed),
             roads_built: self.roads.builds(),
         })
     }
+}
+
+/// What the workers of one suite share.
+struct Workers<'o> {
+    opts: &'o RunOptions,
+    interrupt: &'o AtomicBool,
+    recordings: BTreeMap<String, Mutex<Recording>>,
+    results: Mutex<SuiteResults>,
+    errors: Mutex<Vec<RunnerError>>,
+}
+
+impl Workers<'_> {
+    /// Add a finished run to the results and rewrite `results.json`; the write's error, if any.
+    fn store(&self, prep: &Prepared, out: &RunOutput) -> Vec<RunnerError> {
+        let row = run_result(prep, out);
+        let mut errors = Vec::new();
+        let mut res = locked(&self.results);
+        res.not_finished.retain(|n| n != &row.name);
+        res.runs.push(row);
+        res.runs.sort_by(|a, b| a.name.cmp(&b.name));
+        match serde_json::to_value(out.timing) {
+            Ok(timing) => {
+                res.timing.runs.insert(prep.scenario.name.clone(), timing);
+            }
+            Err(e) => errors.push(ReportError::Serialize(e).into()),
+        }
+        if let Err(e) = res.write(&self.opts.out_dir) {
+            errors.push(e.into());
+        }
+        errors
+    }
+
+    fn push_errors(&self, errors: impl IntoIterator<Item = RunnerError>) {
+        locked(&self.errors).extend(errors);
+    }
+}
+
+/// A lock whose holder panicked still guards whole data here (every update is one push or
+/// assignment), so take it: a finished run is never dropped for another worker's panic.
+fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// Name of the lock file in an output directory.
@@ -633,9 +688,7 @@ fn record(
     let Some(group) = recordings.get(key) else {
         return Ok(());
     };
-    let Ok(mut g) = group.lock() else {
-        return Ok(());
-    };
+    let mut g = locked(group);
     g.remaining = g.remaining.saturating_sub(1);
     if g.recorder.is_none() {
         g.recorder = Recorder::open(mode, out_dir, key)?;
