@@ -115,6 +115,10 @@ fn is_default_sideslip_rate_share(share: &f64) -> bool {
     *share == DEFAULT_SIDESLIP_RATE_SHARE
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 impl HeadingSource {
     fn is_default(&self) -> bool {
         *self == Self::default()
@@ -351,6 +355,27 @@ pub struct ClothoidConfig {
     /// (1.0 s) ISO 3888-1 leaves its cones, because the stiffness of the position loop falls as
     /// 1/L². So the default stays 0 and the shipped suites set 2.0 s for the FHWA runs only.
     pub min_lookahead_time_s: f64,
+    /// Correction lookahead factor k, 0 = off (the default) [ENG]: shift the range up, like
+    /// the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the CTE e
+    /// and `clothoid_limits.correction_lat_accel_mps2`. An R1 correction of e over S asks
+    /// a_y ≈ 2·e·v²/S², so k = 2 is the length whose correction just fits the budget and a
+    /// larger k leaves room for the heading error. The paper's rate control does the
+    /// opposite (a larger error tightens the lookahead within its class), which asks for more
+    /// than the budget, and the clipped command overshoots. Off, the floor never moves and
+    /// the paper's law stands.
+    ///
+    /// Measured on the rapier plant, straight road, start offset 0.5 / 1 / 2 m + 0.05 rad,
+    /// overshoot at 89 km/h: off 83 / 58 / 96 % for the tractor-semitrailer and 93 / 79 /
+    /// 115 % for the tractor (which settles into 0.05 m 14.1 s after a 2 m start); with k on,
+    /// both vehicles within 1 % of each other, k = 2 68 / 39 / 23 %, k = 4 53 / 28 / 15 %
+    /// (settling 8.6 s from 2 m), k = 6 43 / 22 / 11 % (9.5 s). What it does not fix: the 0.5 m cases are
+    /// mostly the heading error, and the course filter lags it. The cost is on tight
+    /// manoeuvres whose path the truck cannot follow exactly: ISO 3888-1 at 35 km/h keeps
+    /// 0.025 m to its cones at k = 4 (0.067 m off) with the rate limit active 0.79 s (0.41 s
+    /// off), and leaves them at k = 6. Every other run of `suite paper` is identical at k = 4.
+    /// So it is not a default.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub correction_lookahead_factor: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
     /// The steering actuator (0.05 s delay + 0.1 s lag) and the yaw build-up of the vehicle
@@ -388,6 +413,7 @@ impl Default for ClothoidConfig {
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
+            correction_lookahead_factor: 0.0,
             latency_compensation_s: 0.25,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
@@ -421,6 +447,10 @@ impl ClothoidConfig {
         positive("sideslip_filter_s", self.sideslip_filter_s)?;
         positive("sideslip_rate_share", self.sideslip_rate_share)?;
         non_negative("min_lookahead_time_s", self.min_lookahead_time_s)?;
+        non_negative(
+            "correction_lookahead_factor",
+            self.correction_lookahead_factor,
+        )?;
         if !(0.0..=1.0).contains(&self.latency_compensation_s) {
             return Err(invalid(
                 "latency_compensation_s",
@@ -597,10 +627,15 @@ impl ClothoidController {
 
     /// Lookahead L_d and the range candidates are clipped to: the class range
     /// (docs/design/controller.md §4–§5) or, without classes, the fallback range
-    /// (docs/design/controller.md §3.3); shifted up to the preview-time floor.
+    /// (docs/design/controller.md §3.3); shifted up to the preview-time floor and the
+    /// correction lookahead.
     fn lookahead(&mut self, obs: &Observation, s_c: f64, cte_m: f64) -> (f64, (f64, f64)) {
         let (l_d, (lo, hi)) = self.lookahead_in_range(obs, s_c, cte_m);
-        let shift = (self.cfg.min_lookahead_time_s * obs.speed_mps.abs() - lo).max(0.0);
+        let v = obs.speed_mps.abs();
+        let a_corr = self.cfg.clothoid_limits.correction_lat_accel_mps2;
+        let correction_m = v * (self.cfg.correction_lookahead_factor * cte_m.abs() / a_corr).sqrt();
+        let floor_m = (self.cfg.min_lookahead_time_s * v).max(correction_m);
+        let shift = (floor_m - lo).max(0.0);
         (l_d + shift, (lo + shift, hi + shift))
     }
 

@@ -7,13 +7,25 @@ use std::sync::atomic::AtomicBool;
 
 use truckbench::sim::{Prepared, RunOutput, Scenario, run};
 
-fn drive(vehicle: &str, road: &str, kmh: f64, offset_m: f64, duration_s: f64) -> RunOutput {
+/// The paper's controller: clothoid with all enhancements, steering through the vehicle's LUT.
+fn paper_controller() -> serde_json::Value {
+    serde_json::json!({ "type": "clothoid", "curvature_map": { "type": "lut" } })
+}
+
+fn drive(
+    vehicle: &str,
+    road: &str,
+    kmh: f64,
+    offset_m: f64,
+    duration_s: f64,
+    controller: serde_json::Value,
+) -> RunOutput {
     let scenario: Scenario = serde_json::from_value(serde_json::json!({
         "name": format!("{vehicle}_{road}_{kmh}_{offset_m}"),
         "road": road,
         "vehicle": format!("vehicles/{vehicle}.json"),
         "lut": format!("vehicles/{vehicle}.lut.json"),
-        "controller": { "type": "clothoid", "curvature_map": { "type": "lut" } },
+        "controller": controller,
         "speed": { "type": "constant", "kmh": kmh },
         "initial_offset_m": offset_m,
         "initial_heading_offset_rad": if offset_m > 0.0 { 0.05 } else { 0.0 },
@@ -31,8 +43,8 @@ struct Recovery {
 
 /// From `offset_m` left of a straight, heading 0.05 rad further left: the overshoot to the
 /// right and the time after which |CTE| at the tracking point stays < 0.05 m.
-fn recover(vehicle: &str, kmh: f64, offset_m: f64) -> Recovery {
-    let out = drive(vehicle, "straight", kmh, offset_m, 16.0);
+fn recover(vehicle: &str, kmh: f64, offset_m: f64, controller: serde_json::Value) -> Recovery {
+    let out = drive(vehicle, "straight", kmh, offset_m, 16.0, controller);
     let s = &out.trace.samples;
     let r = Recovery {
         overshoot_m: s.iter().map(|x| -x.cte_tracking_m).fold(0.0, f64::max),
@@ -56,10 +68,33 @@ fn recover(vehicle: &str, kmh: f64, offset_m: f64) -> Recovery {
 /// offset and the tracking point settles within 12 s. (Issue target, not met yet at 80 and
 /// 89 km/h: overshoot ≤ 20 % and settling within 8 s.)
 fn assert_recovers(vehicle: &str, kmh: f64, offset_m: f64) {
-    let r = recover(vehicle, kmh, offset_m);
+    let r = recover(vehicle, kmh, offset_m, paper_controller());
     assert!(!r.diverged, "{vehicle} {kmh} km/h {offset_m} m diverged");
     assert!(r.overshoot_m < offset_m, "overshoot {} m", r.overshoot_m);
     assert!(r.settle_s < 12.0, "settled after {} s", r.settle_s);
+}
+
+/// The correction lookahead sizes the plan so the correction fits the lateral-acceleration
+/// budget; the paper's rate control tightens it instead, and the clipped command overshoots.
+#[test]
+fn correction_lookahead_keeps_a_two_metre_recovery_at_89_kmh_within_a_fifth_of_the_offset() {
+    let paper = recover("tractor_4x2", 89.0, 2.0, paper_controller());
+    let mut sized = paper_controller();
+    sized["correction_lookahead_factor"] = 4.0.into();
+    let sized = recover("tractor_4x2", 89.0, 2.0, sized);
+    assert!(!sized.diverged);
+    assert!(
+        paper.overshoot_m > 1.0,
+        "paper law: {} m",
+        paper.overshoot_m
+    );
+    assert!(sized.overshoot_m < 0.4, "sized: {} m", sized.overshoot_m);
+    assert!(
+        sized.settle_s < paper.settle_s - 3.0,
+        "{} s against {} s",
+        sized.settle_s,
+        paper.settle_s
+    );
 }
 
 #[test]
@@ -80,7 +115,7 @@ fn no_vehicle_diverges_over_the_full_offset_and_speed_grid() {
     for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
         for kmh in [60.0, 80.0, 89.0] {
             for offset_m in [0.5, 1.0, 2.0] {
-                let r = recover(vehicle, kmh, offset_m);
+                let r = recover(vehicle, kmh, offset_m, paper_controller());
                 assert!(!r.diverged, "{vehicle} {kmh} km/h {offset_m} m diverged");
             }
         }
@@ -90,7 +125,7 @@ fn no_vehicle_diverges_over_the_full_offset_and_speed_grid() {
 #[test]
 fn circle_400m_at_80_kmh_holds_without_steer_rate_chatter() {
     for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
-        let out = drive(vehicle, "circle_r400", 80.0, 0.0, 40.0);
+        let out = drive(vehicle, "circle_r400", 80.0, 0.0, 40.0, paper_controller());
         let s = &out.trace.samples;
         assert!(out.failures.is_empty(), "{:?}", out.failures);
         // Entry transient: the 100 m run-in and the curve entry, about 8 s at 80 km/h. The
