@@ -255,6 +255,130 @@ fn finish(outcome: runner::SuiteOutcome) -> ExitCode {
     }
 }
 
+/// `suite`: a shipped suite or a suite file, one shard of it with `--shard`.
+fn suite(
+    name: &str,
+    out: Option<PathBuf>,
+    shard: Option<ShardSpec>,
+    output: Output,
+) -> Result<ExitCode> {
+    let suite = Suite::load(name)?;
+    warn_about_dt(&suite);
+    let resolved = shard
+        .map(|s| s.resolve(|var| std::env::var(var).ok()))
+        .transpose()?;
+    let mut out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&suite.name));
+    if let Some(s) = resolved
+        && shard == Some(ShardSpec::Auto)
+    {
+        out_dir.push(s.dir_name());
+    }
+    let opts = RunOptions {
+        out_dir,
+        jobs: jobs(output.jobs),
+        shard: resolved,
+        rerun: output.rerun,
+        trace: output.trace,
+        progress: !output.no_progress,
+    };
+    Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
+}
+
+/// `validate`: the plant against closed forms, for the given vehicle files or every one shipped.
+fn validate(json: bool, vehicles: Vec<PathBuf>, vehicles_dir: Option<PathBuf>) -> Result<ExitCode> {
+    use truckbench::vehicle::validate;
+    let files = if vehicles.is_empty() {
+        let dir = match vehicles_dir {
+            Some(dir) => dir,
+            None => truckbench::data::root()?.join("vehicles"),
+        };
+        validate::vehicle_files(&dir)?
+    } else {
+        vehicles
+    };
+    let checks = validate::run_all(&files)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&checks)?);
+    } else {
+        print!("{}", validate::format_table(&checks));
+    }
+    let failed = checks.iter().filter(|c| !c.pass).count();
+    if failed > 0 {
+        eprintln!("{failed} of {} validation checks failed", checks.len());
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench`: the table, and a failure for every measurement past its hard limit.
+fn bench(json: bool, quick: bool) -> Result<ExitCode> {
+    let report = truckbench::bench::run(quick)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.table());
+    }
+    let bad = report.hard_failures();
+    if !bad.is_empty() {
+        for r in bad {
+            match r.reference_ratio {
+                Some(ratio) => eprintln!(
+                    "FAIL: {} = {:.1}, {ratio:.0} reference steps per physics step (limit {})",
+                    r.name,
+                    r.value,
+                    truckbench::bench::MAX_REFERENCE_RATIO
+                ),
+                None => eprintln!(
+                    "FAIL: {} = {:.3} {} (target {})",
+                    r.name,
+                    r.value,
+                    r.unit,
+                    r.target.as_deref().unwrap_or("none")
+                ),
+            }
+        }
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `merge`: shards into one results file and report; 2 when not every scenario passed.
+fn merge(dirs: &[PathBuf], out: &std::path::Path) -> Result<ExitCode> {
+    let (merged, gaps) = runner::merge_dirs(dirs, out)?;
+    let failed = merged
+        .runs
+        .iter()
+        .filter(|r| r.status == truckbench::report::results::Status::Failed)
+        .count();
+    println!(
+        "merged {} scenarios ({failed} failed) into {}",
+        merged.runs.len(),
+        out.display()
+    );
+    if !gaps.missing_shards.is_empty() {
+        eprintln!(
+            "missing shard(s): {} (no directory given holds them)",
+            gaps.missing_shards.join(", ")
+        );
+    }
+    for (shard, count) in &gaps.incomplete {
+        eprintln!("incomplete shard {shard}: {count} scenario(s) have no result");
+    }
+    if !merged.not_finished.is_empty() {
+        eprintln!(
+            "incomplete: {} scenario(s) without a result: {}",
+            merged.not_finished.len(),
+            merged.not_finished.join(", ")
+        );
+    }
+    // Same convention as `suite`: 2 = merged, but not every scenario passed.
+    if failed > 0 || !merged.not_finished.is_empty() || !gaps.is_empty() {
+        Ok(ExitCode::from(2))
+    } else {
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
 fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
     if let Some(dir) = cli.data_dir {
@@ -289,86 +413,13 @@ fn main() -> Result<ExitCode> {
             out,
             shard,
             output,
-        } => {
-            let suite = Suite::load(&name)?;
-            warn_about_dt(&suite);
-            let resolved = shard
-                .map(|s| s.resolve(|var| std::env::var(var).ok()))
-                .transpose()?;
-            let mut out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&suite.name));
-            if let Some(s) = resolved
-                && shard == Some(ShardSpec::Auto)
-            {
-                out_dir.push(s.dir_name());
-            }
-            let opts = RunOptions {
-                out_dir,
-                jobs: jobs(output.jobs),
-                shard: resolved,
-                rerun: output.rerun,
-                trace: output.trace,
-                progress: !output.no_progress,
-            };
-            Ok(finish(runner::run_suite(&suite, &opts, &interrupt_flag())?))
-        }
+        } => suite(&name, out, shard, output),
         Command::Validate {
             json,
             vehicles,
             vehicles_dir,
-        } => {
-            use truckbench::vehicle::validate;
-            let files = if vehicles.is_empty() {
-                let dir = match vehicles_dir {
-                    Some(dir) => dir,
-                    None => truckbench::data::root()?.join("vehicles"),
-                };
-                validate::vehicle_files(&dir)?
-            } else {
-                vehicles
-            };
-            let checks = validate::run_all(&files)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&checks)?);
-            } else {
-                print!("{}", validate::format_table(&checks));
-            }
-            let failed = checks.iter().filter(|c| !c.pass).count();
-            if failed > 0 {
-                eprintln!("{failed} of {} validation checks failed", checks.len());
-                return Ok(ExitCode::FAILURE);
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Bench { json, quick } => {
-            let report = truckbench::bench::run(quick)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                print!("{}", report.table());
-            }
-            let bad = report.hard_failures();
-            if !bad.is_empty() {
-                for r in bad {
-                    match r.reference_ratio {
-                        Some(ratio) => eprintln!(
-                            "FAIL: {} = {:.1}, {ratio:.0} reference steps per physics step (limit {})",
-                            r.name,
-                            r.value,
-                            truckbench::bench::MAX_REFERENCE_RATIO
-                        ),
-                        None => eprintln!(
-                            "FAIL: {} = {:.3} {} (target {})",
-                            r.name,
-                            r.value,
-                            r.unit,
-                            r.target.as_deref().unwrap_or("none")
-                        ),
-                    }
-                }
-                return Ok(ExitCode::FAILURE);
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => validate(json, vehicles, vehicles_dir),
+        Command::Bench { json, quick } => bench(json, quick),
         Command::Timestep {
             json,
             quick,
@@ -442,40 +493,6 @@ fn main() -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Merge { dirs, out } => {
-            let (merged, gaps) = runner::merge_dirs(&dirs, &out)?;
-            let failed = merged
-                .runs
-                .iter()
-                .filter(|r| r.status == truckbench::report::results::Status::Failed)
-                .count();
-            println!(
-                "merged {} scenarios ({failed} failed) into {}",
-                merged.runs.len(),
-                out.display()
-            );
-            if !gaps.missing_shards.is_empty() {
-                eprintln!(
-                    "missing shard(s): {} (no directory given holds them)",
-                    gaps.missing_shards.join(", ")
-                );
-            }
-            for (shard, count) in &gaps.incomplete {
-                eprintln!("incomplete shard {shard}: {count} scenario(s) have no result");
-            }
-            if !merged.not_finished.is_empty() {
-                eprintln!(
-                    "incomplete: {} scenario(s) without a result: {}",
-                    merged.not_finished.len(),
-                    merged.not_finished.join(", ")
-                );
-            }
-            // Same convention as `suite`: 2 = merged, but not every scenario passed.
-            if failed > 0 || !merged.not_finished.is_empty() || !gaps.is_empty() {
-                Ok(ExitCode::from(2))
-            } else {
-                Ok(ExitCode::SUCCESS)
-            }
-        }
+        Command::Merge { dirs, out } => merge(&dirs, &out),
     }
 }
