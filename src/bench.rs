@@ -325,177 +325,249 @@ fn plant_vs_rapier_step_ns(steps: usize) -> Result<(f64, f64), RunnerError> {
 /// Run the benchmark set; `quick` shortens every run (CI).
 pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
     let reference_ns = reference_step_ns(if quick { 200_000 } else { 2_000_000 });
-    let never = AtomicBool::new(false);
-    let sim_s = if quick { 20.0 } else { 120.0 };
-    let mut rows = Vec::new();
-    let clothoid: ControllerConfig = serde_json::from_value(
-        serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
-    )
-    .map_err(|e| sim::SimError::Config(e.to_string()))?;
-
-    for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
-        let prep = Prepared::new(&scenario(
-            &format!("bench_{vehicle}"),
-            vehicle,
-            clothoid.clone(),
-            sim_s,
-        )?)?;
-        let t0 = Instant::now();
-        let out = sim::run(&prep, &never)?;
-        let wall_off = t0.elapsed().as_secs_f64();
-        let simulated = out.trace.samples.last().map_or(0.0, |s| s.time_s);
-        let steps = simulated / prep.scenario.physics.dt_s;
-        let rtf_off = simulated / wall_off;
-        rows.push(BenchRow {
-            name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording off"),
-            value: rtf_off,
-            unit: "× real time".into(),
-            reference_ratio: Some(wall_off * 1e9 / steps / reference_ns),
-            target: Some("≥ 200× (hard limit ≤ 1000 reference steps)".into()),
-            pass: Some(rtf_off >= 200.0),
-        });
-        #[cfg(feature = "rerun")]
-        {
-            let dir = std::env::temp_dir().join(format!("truckbench-bench-{}", std::process::id()));
-            let t1 = Instant::now();
-            let mut rec = crate::record::Recorder::open(
-                &crate::record::RerunMode::Save,
-                &dir,
-                &prep.scenario.name,
-            )?;
-            if let Some(r) = rec.as_mut() {
-                r.log_road(&prep.road, &prep.mesh)?;
-                r.log_run(
-                    &prep.scenario.name,
-                    &out.trace,
-                    &sim::body_boxes(&prep.params),
-                    &prep.road,
-                )?;
-            }
-            if let Some(r) = rec {
-                r.finish()?;
-            }
-            let wall_rec = t1.elapsed().as_secs_f64();
-            let _ = std::fs::remove_dir_all(&dir);
-            let rtf_on = simulated / (wall_off + wall_rec);
-            rows.push(BenchRow {
-                name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording on"),
-                value: rtf_on,
-                unit: "× real time".into(),
-                reference_ratio: Some((wall_off + wall_rec) * 1e9 / steps / reference_ns),
-                target: Some("recording overhead ≤ 30 %".into()),
-                pass: Some(wall_rec <= 0.3 * wall_off),
-            });
-        }
+    let bench = Bench {
+        reference_ns,
+        sim_s: if quick { 20.0 } else { 120.0 },
+        clothoid: serde_json::from_value(
+            serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
+        )
+        .map_err(|e| sim::SimError::Config(e.to_string()))?,
+    };
+    let mut rows = bench.closed_loop_rows()?;
+    rows.extend(bench.plant_rows(if quick { 1_000 } else { 4_000 })?);
+    rows.extend(bench.controller_rows()?);
+    rows.extend(bench.external_rows(if quick { 2_000 } else { 20_000 })?);
+    let mut process_peak_mb = None;
+    if !quick {
+        rows.extend(bench.suite_rows(&mut process_peak_mb)?);
     }
-
-    let (plant_ns, floor_ns) = plant_vs_rapier_step_ns(if quick { 1_000 } else { 4_000 })?;
-    for (name, ns) in [
-        ("plant step, tractor-semitrailer, flat plane", plant_ns),
-        (
-            "rapier step alone, same 3-body multibody chain, no wheels",
-            floor_ns,
-        ),
-    ] {
+    let now_mb = peak_rss_mb();
+    if let Some(mb) = now_mb.map(|now| process_peak_mb.map_or(now, |p: f64| p.max(now))) {
         rows.push(BenchRow {
-            name: name.into(),
-            value: ns * 1e-3,
-            unit: "µs".into(),
-            reference_ratio: Some(ns / reference_ns),
+            name: "peak memory (resident)".into(),
+            value: mb,
+            unit: "MiB".into(),
+            reference_ratio: None,
             target: None,
             pass: None,
         });
     }
-    rows.push(BenchRow {
-        name: "rapier step alone / plant step".into(),
-        value: floor_ns / plant_ns,
-        unit: "ratio".into(),
-        reference_ratio: None,
-        target: None,
-        pass: None,
-    });
+    Ok(BenchReport {
+        machine: runner::machine(),
+        quick,
+        reference_step_ns: reference_ns,
+        physics_dt_s: crate::vehicle::PlantConfig::default().dt_s,
+        rows,
+    })
+}
 
-    // The LQR carries the linear model of the bench vehicle, read off its file.
-    let vehicle_file = crate::data::root()
-        .map_err(sim::SimError::from)?
-        .join("vehicles/tractor_semitrailer.json");
-    let lqr_model = crate::vehicle::VehicleParams::from_file(&vehicle_file)
-        .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
-        .map_err(|e| sim::SimError::Config(e.to_string()))?;
-    let controllers: [(&str, serde_json::Value); 6] = [
-        (
-            "clothoid (all enhancements)",
-            serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
-        ),
-        (
-            "clothoid (all off)",
-            serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}, "candidates": {"offsets_m": [0.0]},
-                "tangential_check": {"enabled": false}, "frechet": {"enabled": false}, "classification": {"enabled": false},
-                "rate_control": {"enabled": false}, "lead": {"enabled": false}}),
-        ),
-        ("pure pursuit", serde_json::json!({"type": "pure_pursuit"})),
-        (
-            "adaptive pure pursuit",
-            serde_json::json!({"type": "adaptive_pure_pursuit"}),
-        ),
-        ("stanley", serde_json::json!({"type": "stanley"})),
-        (
-            "lqr",
-            serde_json::json!({"type": "lqr", "model": lqr_model}),
-        ),
-    ];
-    for (label, cfg) in controllers {
-        let cfg: ControllerConfig =
-            serde_json::from_value(cfg).map_err(|e| sim::SimError::Config(e.to_string()))?;
-        let prep = Prepared::new(&scenario(
-            "bench_controller",
-            "tractor_semitrailer",
-            cfg,
-            sim_s / 2.0,
-        )?)?;
-        let out = sim::run(&prep, &never)?;
-        let timing = crate::metrics::Timing::of(&out.trace, 1.0);
-        // Reported targets (not enforced): 50 µs for the paper's controller, 20 µs for the LQR.
-        let target_us = match label {
-            "clothoid (all enhancements)" => Some(50.0),
-            "lqr" => Some(20.0),
-            _ => None,
-        };
-        for (q, v) in [
-            ("p50", timing.controller_p50_us),
-            ("p99", timing.controller_p99_us),
-        ] {
+/// What every measurement of one benchmark run shares.
+struct Bench {
+    /// The reference step's time, ns: every time is also given in reference steps.
+    reference_ns: f64,
+    /// Simulated time of a closed-loop run, s.
+    sim_s: f64,
+    /// The paper's controller.
+    clothoid: ControllerConfig,
+}
+
+impl Bench {
+    /// Real-time factor of the paper's controller on Cabbage Hill, each vehicle, with and
+    /// without a recording.
+    fn closed_loop_rows(&self) -> Result<Vec<BenchRow>, RunnerError> {
+        let (reference_ns, sim_s, clothoid) = (self.reference_ns, self.sim_s, &self.clothoid);
+        let never = AtomicBool::new(false);
+        let mut rows = Vec::new();
+        for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
+            let prep = Prepared::new(&scenario(
+                &format!("bench_{vehicle}"),
+                vehicle,
+                clothoid.clone(),
+                sim_s,
+            )?)?;
+            let t0 = Instant::now();
+            let out = sim::run(&prep, &never)?;
+            let wall_off = t0.elapsed().as_secs_f64();
+            let simulated = out.trace.samples.last().map_or(0.0, |s| s.time_s);
+            let steps = simulated / prep.scenario.physics.dt_s;
+            let rtf_off = simulated / wall_off;
             rows.push(BenchRow {
-                name: format!("controller step {q}, {label}"),
-                value: v,
-                unit: "µs".into(),
-                reference_ratio: Some(v * 1e3 / reference_ns),
-                target: target_us
-                    .filter(|_| q == "p99")
-                    .map(|t| format!("< {t} µs")),
-                pass: target_us.filter(|_| q == "p99").map(|t| v < t),
+                name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording off"),
+                value: rtf_off,
+                unit: "× real time".into(),
+                reference_ratio: Some(wall_off * 1e9 / steps / reference_ns),
+                target: Some("≥ 200× (hard limit ≤ 1000 reference steps)".into()),
+                pass: Some(rtf_off >= 200.0),
             });
+            #[cfg(feature = "rerun")]
+            {
+                let dir =
+                    std::env::temp_dir().join(format!("truckbench-bench-{}", std::process::id()));
+                let t1 = Instant::now();
+                let mut rec = crate::record::Recorder::open(
+                    &crate::record::RerunMode::Save,
+                    &dir,
+                    &prep.scenario.name,
+                )?;
+                if let Some(r) = rec.as_mut() {
+                    r.log_road(&prep.road, &prep.mesh)?;
+                    r.log_run(
+                        &prep.scenario.name,
+                        &out.trace,
+                        &sim::body_boxes(&prep.params),
+                        &prep.road,
+                    )?;
+                }
+                if let Some(r) = rec {
+                    r.finish()?;
+                }
+                let wall_rec = t1.elapsed().as_secs_f64();
+                let _ = std::fs::remove_dir_all(&dir);
+                let rtf_on = simulated / (wall_off + wall_rec);
+                rows.push(BenchRow {
+                    name: format!("closed loop RTF, {vehicle}, Cabbage Hill, recording on"),
+                    value: rtf_on,
+                    unit: "× real time".into(),
+                    reference_ratio: Some((wall_off + wall_rec) * 1e9 / steps / reference_ns),
+                    target: Some("recording overhead ≤ 30 %".into()),
+                    pass: Some(wall_rec <= 0.3 * wall_off),
+                });
+            }
         }
+        Ok(rows)
     }
 
-    if let Some(times_us) = external_round_trips_us(if quick { 2_000 } else { 20_000 })? {
-        for (q, v) in [
-            ("p50", crate::metrics::percentile_sorted(&times_us, 0.5)),
-            ("p99", crate::metrics::percentile_sorted(&times_us, 0.99)),
+    /// The plant's step against rapier's alone on the same multibody chain.
+    fn plant_rows(&self, steps: usize) -> Result<Vec<BenchRow>, RunnerError> {
+        let reference_ns = self.reference_ns;
+        let mut rows = Vec::new();
+        let (plant_ns, floor_ns) = plant_vs_rapier_step_ns(steps)?;
+        for (name, ns) in [
+            ("plant step, tractor-semitrailer, flat plane", plant_ns),
+            (
+                "rapier step alone, same 3-body multibody chain, no wheels",
+                floor_ns,
+            ),
         ] {
             rows.push(BenchRow {
-                name: format!("external controller round trip {q}, Python echo child"),
-                value: v,
+                name: name.into(),
+                value: ns * 1e-3,
                 unit: "µs".into(),
-                reference_ratio: Some(v * 1e3 / reference_ns),
-                target: (q == "p99").then(|| "< 200 µs".to_string()),
-                pass: (q == "p99").then_some(v < 200.0),
+                reference_ratio: Some(ns / reference_ns),
+                target: None,
+                pass: None,
             });
         }
+        rows.push(BenchRow {
+            name: "rapier step alone / plant step".into(),
+            value: floor_ns / plant_ns,
+            unit: "ratio".into(),
+            reference_ratio: None,
+            target: None,
+            pass: None,
+        });
+        Ok(rows)
     }
 
-    let mut process_peak_mb = None;
-    if !quick {
+    /// Step-time percentiles of every shipped controller, on the semitrailer.
+    fn controller_rows(&self) -> Result<Vec<BenchRow>, RunnerError> {
+        let (reference_ns, sim_s) = (self.reference_ns, self.sim_s);
+        let never = AtomicBool::new(false);
+        let mut rows = Vec::new();
+        // The LQR carries the linear model of the bench vehicle, read off its file.
+        let vehicle_file = crate::data::root()
+            .map_err(sim::SimError::from)?
+            .join("vehicles/tractor_semitrailer.json");
+        let lqr_model = crate::vehicle::VehicleParams::from_file(&vehicle_file)
+            .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
+            .map_err(|e| sim::SimError::Config(e.to_string()))?;
+        let controllers: [(&str, serde_json::Value); 6] = [
+            (
+                "clothoid (all enhancements)",
+                serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
+            ),
+            (
+                "clothoid (all off)",
+                serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}, "candidates": {"offsets_m": [0.0]},
+                    "tangential_check": {"enabled": false}, "frechet": {"enabled": false}, "classification": {"enabled": false},
+                    "rate_control": {"enabled": false}, "lead": {"enabled": false}}),
+            ),
+            ("pure pursuit", serde_json::json!({"type": "pure_pursuit"})),
+            (
+                "adaptive pure pursuit",
+                serde_json::json!({"type": "adaptive_pure_pursuit"}),
+            ),
+            ("stanley", serde_json::json!({"type": "stanley"})),
+            (
+                "lqr",
+                serde_json::json!({"type": "lqr", "model": lqr_model}),
+            ),
+        ];
+        for (label, cfg) in controllers {
+            let cfg: ControllerConfig =
+                serde_json::from_value(cfg).map_err(|e| sim::SimError::Config(e.to_string()))?;
+            let prep = Prepared::new(&scenario(
+                "bench_controller",
+                "tractor_semitrailer",
+                cfg,
+                sim_s / 2.0,
+            )?)?;
+            let out = sim::run(&prep, &never)?;
+            let timing = crate::metrics::Timing::of(&out.trace, 1.0);
+            // Reported targets (not enforced): 50 µs for the paper's controller, 20 µs for the LQR.
+            let target_us = match label {
+                "clothoid (all enhancements)" => Some(50.0),
+                "lqr" => Some(20.0),
+                _ => None,
+            };
+            for (q, v) in [
+                ("p50", timing.controller_p50_us),
+                ("p99", timing.controller_p99_us),
+            ] {
+                rows.push(BenchRow {
+                    name: format!("controller step {q}, {label}"),
+                    value: v,
+                    unit: "µs".into(),
+                    reference_ratio: Some(v * 1e3 / reference_ns),
+                    target: target_us
+                        .filter(|_| q == "p99")
+                        .map(|t| format!("< {t} µs")),
+                    pass: target_us.filter(|_| q == "p99").map(|t| v < t),
+                });
+            }
+        }
+        Ok(rows)
+    }
+
+    /// Round trip of the external-controller protocol to a Python echo child, when Python
+    /// runs here.
+    fn external_rows(&self, trips: usize) -> Result<Vec<BenchRow>, RunnerError> {
+        let reference_ns = self.reference_ns;
+        let mut rows = Vec::new();
+        if let Some(times_us) = external_round_trips_us(trips)? {
+            for (q, v) in [
+                ("p50", crate::metrics::percentile_sorted(&times_us, 0.5)),
+                ("p99", crate::metrics::percentile_sorted(&times_us, 0.99)),
+            ] {
+                rows.push(BenchRow {
+                    name: format!("external controller round trip {q}, Python echo child"),
+                    value: v,
+                    unit: "µs".into(),
+                    reference_ratio: Some(v * 1e3 / reference_ns),
+                    target: (q == "p99").then(|| "< 200 µs".to_string()),
+                    pass: (q == "p99").then_some(v < 200.0),
+                });
+            }
+        }
+        Ok(rows)
+    }
+
+    /// The full bench only: suite `quick`'s wall time and the suite runner's memory per pending
+    /// scenario. `process_peak_mb` keeps the process's peak from before the sweeps reset it.
+    fn suite_rows(&self, process_peak_mb: &mut Option<f64>) -> Result<Vec<BenchRow>, RunnerError> {
+        let clothoid = &self.clothoid;
+        let never = AtomicBool::new(false);
+        let mut rows = Vec::new();
         let suite = Suite::load("quick")?;
         let dir =
             std::env::temp_dir().join(format!("truckbench-bench-quick-{}", std::process::id()));
@@ -523,7 +595,7 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
         base.end_station_m = Some(60.0);
         base.metrics.settle_s = 1.0;
         // The sweeps reset the high-water mark; the process's own peak is kept from before.
-        process_peak_mb = peak_rss_mb();
+        *process_peak_mb = peak_rss_mb();
         let small = sweep_peak_rss(SMALL_SWEEP, &base, &never)?;
         let large = sweep_peak_rss(LARGE_SWEEP, &base, &never)?;
         if let (Some((small_mb, _)), Some((large_mb, roads_built))) = (small, large) {
@@ -555,23 +627,6 @@ pub fn run(quick: bool) -> Result<BenchReport, RunnerError> {
                 pass: Some(roads_built == 1),
             });
         }
+        Ok(rows)
     }
-    let now_mb = peak_rss_mb();
-    if let Some(mb) = now_mb.map(|now| process_peak_mb.map_or(now, |p: f64| p.max(now))) {
-        rows.push(BenchRow {
-            name: "peak memory (resident)".into(),
-            value: mb,
-            unit: "MiB".into(),
-            reference_ratio: None,
-            target: None,
-            pass: None,
-        });
-    }
-    Ok(BenchReport {
-        machine: runner::machine(),
-        quick,
-        reference_step_ns: reference_ns,
-        physics_dt_s: crate::vehicle::PlantConfig::default().dt_s,
-        rows,
-    })
 }
