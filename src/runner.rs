@@ -787,61 +787,11 @@ pub fn single_run_suite(
     speed: &str,
     lut: Option<&str>,
 ) -> Result<Suite, RunnerError> {
-    let controller_cfg = if let Some(line) = controller.strip_prefix("exec:") {
-        let command = crate::control::split_command_line(line)
-            .map_err(|e| SimError::Config(format!("--controller '{controller}': {e}")))?;
-        ControllerConfig::External(crate::control::ExternalConfig::for_command(command))
-    } else if Path::new(controller).is_file() {
-        let text = std::fs::read_to_string(controller).map_err(|e| SimError::Io {
-            path: controller.into(),
-            source: e,
-        })?;
-        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-        let cfg: ControllerConfig = serde_json::from_str(text).map_err(|e| SimError::Json {
-            path: controller.into(),
-            what: "controller".into(),
-            source: e,
-        })?;
-        cfg.validate()
-            .map_err(|e| SimError::Config(format!("{controller}: {e}")))?;
-        cfg
-    } else if controller == "lqr" {
-        // The LQR's linear model is the vehicle file's own.
-        let model = crate::control::SingleTrackModel::from_vehicle_file(Path::new(vehicle))
-            .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?;
-        ControllerConfig::Lqr(
-            serde_json::from_value(serde_json::json!({ "model": model }))
-                .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?,
-        )
-    } else {
-        serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
-            SimError::Config(format!(
-                "--controller '{controller}': {e} (give a controller type or a JSON file)"
-            ))
-        })?
-    };
-    let speed_profile = match speed.parse::<f64>() {
-        Ok(kmh) => SpeedProfile::Constant {
-            kmh,
-            curvature_cap: Some(Default::default()),
-        },
-        Err(_) if Path::new(speed).is_file() => SpeedProfile::Csv {
-            path: speed.into(),
-            curvature_cap: Some(Default::default()),
-        },
-        Err(_) => {
-            return Err(SimError::Config(format!(
-                "--speed '{speed}': neither a number (km/h) nor an existing CSV file{}",
-                crate::sim::relative_note(Path::new(""), speed)
-            ))
-            .into());
-        }
-    };
-    speed_profile.validate().map_err(SimError::from)?;
+    let mut controller_cfg = controller_from_arg(controller, vehicle)?;
+    let speed_profile = speed_from_arg(speed)?;
     let default_lut = Path::new(vehicle).with_extension("lut.json");
     // `--controller clothoid` is the paper's controller: it uses the vehicle's LUT when one
     // exists (or one is given), the kinematic map otherwise.
-    let mut controller_cfg = controller_cfg;
     if let ControllerConfig::Clothoid(c) = &mut controller_cfg
         && !Path::new(controller).is_file()
         && (lut.is_some() || default_lut.is_file())
@@ -875,7 +825,6 @@ pub fn single_run_suite(
     let label = format!("{} ({map})", controller_cfg.kind());
     // Paths in a controller file resolve against its directory; `exec:` against the working
     // directory.
-    let mut controller_cfg = controller_cfg;
     let controller_dir = match Path::new(controller).is_file() {
         true => Path::new(controller).parent().map(Path::to_path_buf),
         false => None,
@@ -915,4 +864,66 @@ pub fn single_run_suite(
             ..Default::default()
         },
     })
+}
+
+/// `--controller`: `exec:COMMAND`, a controller JSON file, `lqr` (its model from the vehicle
+/// file) or a controller type with its defaults.
+fn controller_from_arg(controller: &str, vehicle: &str) -> Result<ControllerConfig, RunnerError> {
+    let cfg = if let Some(line) = controller.strip_prefix("exec:") {
+        let command = crate::control::split_command_line(line)
+            .map_err(|e| SimError::Config(format!("--controller '{controller}': {e}")))?;
+        ControllerConfig::External(crate::control::ExternalConfig::for_command(command))
+    } else if Path::new(controller).is_file() {
+        let text = std::fs::read_to_string(controller).map_err(|e| SimError::Io {
+            path: controller.into(),
+            source: e,
+        })?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let cfg: ControllerConfig = serde_json::from_str(text).map_err(|e| SimError::Json {
+            path: controller.into(),
+            what: "controller".into(),
+            source: e,
+        })?;
+        cfg.validate()
+            .map_err(|e| SimError::Config(format!("{controller}: {e}")))?;
+        cfg
+    } else if controller == "lqr" {
+        // The LQR's linear model is the vehicle file's own.
+        let model = crate::control::SingleTrackModel::from_vehicle_file(Path::new(vehicle))
+            .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?;
+        ControllerConfig::Lqr(
+            serde_json::from_value(serde_json::json!({ "model": model }))
+                .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?,
+        )
+    } else {
+        serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
+            SimError::Config(format!(
+                "--controller '{controller}': {e} (give a controller type or a JSON file)"
+            ))
+        })?
+    };
+    Ok(cfg)
+}
+
+/// `--speed`: a constant km/h or a speed-profile CSV, both capped by curvature.
+fn speed_from_arg(speed: &str) -> Result<SpeedProfile, RunnerError> {
+    let profile = match speed.parse::<f64>() {
+        Ok(kmh) => SpeedProfile::Constant {
+            kmh,
+            curvature_cap: Some(Default::default()),
+        },
+        Err(_) if Path::new(speed).is_file() => SpeedProfile::Csv {
+            path: speed.into(),
+            curvature_cap: Some(Default::default()),
+        },
+        Err(_) => {
+            return Err(SimError::Config(format!(
+                "--speed '{speed}': neither a number (km/h) nor an existing CSV file{}",
+                crate::sim::relative_note(Path::new(""), speed)
+            ))
+            .into());
+        }
+    };
+    profile.validate().map_err(SimError::from)?;
+    Ok(profile)
 }
