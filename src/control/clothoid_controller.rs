@@ -91,10 +91,11 @@ pub enum HeadingSource {
     /// steady state stays the measured course on any road. The plain feed-forward (body + β_ss)
     /// was tried: the flat-pad table misses what bank, crown and roll do to the real sideslip,
     /// and the I-5 steer-axle RMS rose from 0.023 to 0.043 m. On a curvature step with no
-    /// transition it rings the steering: entering a 400 m circle at 80 km/h, the semitrailer's
-    /// command swings −0.034 to +0.063 rad around the steady 0.011 rad and holds the rate limit
-    /// 0.68 s (observed heading: 0 s), although its CTE peak is half the observed heading's
-    /// (0.072 against 0.161 m). The default (before results schema 4 it was `observed`).
+    /// transition it kicks the steering: entering a 400 m circle at 80 km/h, the semitrailer's
+    /// command swings −0.014 to +0.046 rad around the steady 0.011 rad and holds the rate limit
+    /// 0.03 s (0.68 s with the lead filter on; observed heading: 0 s), while its CTE peak is a
+    /// third of the observed heading's (0.057 against 0.161 m). The default (before results
+    /// schema 4 it was `observed`).
     #[default]
     SteadySideslip,
     /// Body heading alone (right only where P's sideslip is zero).
@@ -115,8 +116,17 @@ fn is_default_sideslip_rate_share(share: &f64) -> bool {
     *share == DEFAULT_SIDESLIP_RATE_SHARE
 }
 
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
+/// Path and plan samples the step's buffers hold from the start: 128 m at the default Fréchet
+/// step of 0.25 m, longer than any lookahead the preview-time floor or the correction lookahead
+/// gives within the lane at highway speed, so a run that first meets a long lookahead late
+/// does not allocate then.
+const PLAN_POINTS_RESERVED: usize = 512;
+
+/// See [`ClothoidConfig::correction_lookahead_factor`].
+const DEFAULT_CORRECTION_LOOKAHEAD_FACTOR: f64 = 4.0;
+
+fn is_default_correction_lookahead_factor(k: &f64) -> bool {
+    *k == DEFAULT_CORRECTION_LOOKAHEAD_FACTOR
 }
 
 impl HeadingSource {
@@ -235,7 +245,15 @@ impl Default for RankingWeights {
     }
 }
 
-/// Lead filter on δ (docs/design/controller.md §8).
+/// Lead filter on δ (docs/design/controller.md §8). Off by default [measured]: its high-frequency
+/// gain (τ_z/τ_p = 4) turns every quick change of the plan into a steering spike. On the
+/// rapier plant with the correction lookahead on, switching it off took the 400 m circle entry
+/// at 80 km/h from 0.68 to 0.03 s of steer-rate saturation (semitrailer), ISO 3888-1 from 0.79
+/// to 0.20 s, and the I-5 B steer-axle RMS from 0.0174 to 0.0166 m; the straight-road recoveries
+/// at 89 km/h stay within 1–4 points of overshoot (57 / 31 / 16 % from 0.5 / 1 / 2 m). The
+/// price is the FHWA lane change's rearmost tracking point: 0.27 → 0.04 m of margin at 3.5 m.
+/// Without the correction lookahead the lead is what damps the recoveries (off: 185 % from
+/// 0.5 m at 89 km/h, tractor), so the two defaults go together.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeadConfig {
@@ -251,7 +269,7 @@ pub struct LeadConfig {
 impl Default for LeadConfig {
     fn default() -> Self {
         Self {
-            enabled: true,
+            enabled: false,
             tau_zero_s: 0.20,
             tau_pole_s: 0.05,
             gain: 1.0,
@@ -314,7 +332,8 @@ pub struct ClothoidConfig {
     /// path's no faster than this share of `limits.max_steer_rate_radps` moves P's curvature
     /// (through the map, at the measured steer). A heading change makes the plan command a
     /// curvature change of its own on top of the path's, so the feed-forward must leave the
-    /// actuator most of its rate. Default 0.25 [measured, tractor-semitrailer, rapier plant]:
+    /// actuator most of its rate. Default 0.25 [measured, tractor-semitrailer, rapier plant,
+    /// lead filter on]:
     /// ISO 3888-1 at 35 km/h holds the rate limit 2.55 s with no limit on the feed-forward,
     /// 2.21 s at share 1, 1.21 s at 0.5, 0.41 s at 0.25, 0.35 s at 0.1 (0.31 s with the observed
     /// heading: the path's quintic transitions ask for 0.64 rad/s of kinematic steer rate there,
@@ -355,26 +374,24 @@ pub struct ClothoidConfig {
     /// (1.0 s) ISO 3888-1 leaves its cones, because the stiffness of the position loop falls as
     /// 1/L². So the default stays 0 and the shipped suites set 2.0 s for the FHWA runs only.
     pub min_lookahead_time_s: f64,
-    /// Correction lookahead factor k, 0 = off (the default) [ENG]: shift the range up, like
+    /// Correction lookahead factor k, default 4 [measured], 0 = off: shift the range up, like
     /// the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the CTE e
     /// and `clothoid_limits.correction_lat_accel_mps2`. An R1 correction of e over S asks
     /// a_y ≈ 2·e·v²/S², so k = 2 is the length whose correction just fits the budget and a
     /// larger k leaves room for the heading error. The paper's rate control does the
     /// opposite (a larger error tightens the lookahead within its class), which asks for more
-    /// than the budget, and the clipped command overshoots. Off, the floor never moves and
-    /// the paper's law stands.
+    /// than the budget, and the clipped command overshoots. Near the path (|e| below about
+    /// 0.1 m at 80 km/h) the floor is under the class ranges and the paper's law stands.
     ///
-    /// Measured on the rapier plant, straight road, start offset 0.5 / 1 / 2 m + 0.05 rad,
-    /// overshoot at 89 km/h: off 83 / 58 / 96 % for the tractor-semitrailer and 93 / 79 /
-    /// 115 % for the tractor (which settles into 0.05 m 14.1 s after a 2 m start); with k on,
-    /// both vehicles within 1 % of each other, k = 2 68 / 39 / 23 %, k = 4 53 / 28 / 15 %
-    /// (settling 8.6 s from 2 m), k = 6 43 / 22 / 11 % (9.5 s). What it does not fix: the 0.5 m cases are
-    /// mostly the heading error, and the course filter lags it. The cost is on tight
-    /// manoeuvres whose path the truck cannot follow exactly: ISO 3888-1 at 35 km/h keeps
-    /// 0.025 m to its cones at k = 4 (0.067 m off) with the rate limit active 0.79 s (0.41 s
-    /// off), and leaves them at k = 6. Every other run of `suite paper` is identical at k = 4.
-    /// So it is not a default.
-    #[serde(skip_serializing_if = "is_zero")]
+    /// Measured on the rapier plant with the lead filter on, straight road, start offset
+    /// 0.5 / 1 / 2 m + 0.05 rad, overshoot at 89 km/h: off 83 / 58 / 96 % for the
+    /// tractor-semitrailer and 93 / 79 / 115 % for the tractor (which settles into 0.05 m
+    /// 14.1 s after a 2 m start); with k on, both vehicles within 1 % of each other, k = 2
+    /// 68 / 39 / 23 %, k = 4 53 / 28 / 15 % (settling 8.6 s from 2 m), k = 6 43 / 22 / 11 %
+    /// (9.5 s). With the lead off (the default) and k = 4: 57 / 31 / 16 %, settling 8.3 s. The
+    /// 0.5 m cases are mostly the heading error, which the course filter lags. k = 6 takes
+    /// ISO 3888-1 at 35 km/h out of its cones (lead on); k = 4 keeps 0.048 m to them (lead off).
+    #[serde(skip_serializing_if = "is_default_correction_lookahead_factor")]
     pub correction_lookahead_factor: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
@@ -413,7 +430,7 @@ impl Default for ClothoidConfig {
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
-            correction_lookahead_factor: 0.0,
+            correction_lookahead_factor: DEFAULT_CORRECTION_LOOKAHEAD_FACTOR,
             latency_compensation_s: 0.25,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
@@ -614,13 +631,16 @@ impl ClothoidController {
                 CONTROL_PERIOD_S,
             ),
             saturation: SteerSaturation::new(cfg.limits),
-            frechet: DiscreteFrechet::default(),
+            frechet: DiscreteFrechet::with_capacity(PLAN_POINTS_RESERVED),
             kappa_state_1pm: None,
             prev_lookahead_m: None,
-            path_buf: Vec::with_capacity(128),
-            cand_path: Vec::with_capacity(128),
-            plan_buf: Vec::with_capacity(128),
-            internals: ControllerInternals::default(),
+            path_buf: Vec::with_capacity(PLAN_POINTS_RESERVED),
+            cand_path: Vec::with_capacity(PLAN_POINTS_RESERVED),
+            plan_buf: Vec::with_capacity(PLAN_POINTS_RESERVED),
+            internals: ControllerInternals {
+                plan: Vec::with_capacity(PLAN_POINTS_RESERVED),
+                ..Default::default()
+            },
             cfg,
         })
     }

@@ -47,6 +47,13 @@ fn greedy_bound2(u: &[Point2<f64>], v: &[Point2<f64>]) -> f64 {
 }
 
 impl DiscreteFrechet {
+    /// A workspace for curves of up to `points` samples without allocating.
+    pub fn with_capacity(points: usize) -> Self {
+        Self {
+            row: Vec::with_capacity(points),
+        }
+    }
+
     /// δ_dF between polylines `u` and `v` (∞ when either is empty). Works on squared distances
     /// (max/min commute with the square root) and takes one root at the end.
     ///

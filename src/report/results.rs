@@ -16,18 +16,20 @@ use crate::sim::{Event, Scenario};
 
 /// Bump when a field changes meaning or is removed.
 /// 3: every run field typed (a field that cannot be written is an error, never `null`).
-/// 4: a clothoid config without `heading` means `steady_sideslip` (the default since schema 4;
-/// before, `observed`).
+/// 4: a clothoid config leaves out its defaults `heading` (`steady_sideslip`; before,
+/// `observed`) and `correction_lookahead_factor` (4; before, 0: off), and its lead filter is
+/// off by default (older configs write `lead` out in full).
 pub const SCHEMA_VERSION: u32 = 4;
 
 /// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
-/// untyped JSON, schema 3 left out the clothoid `heading` when `observed`; both are read as they
+/// untyped JSON, schema 3 left out the clothoid defaults of its day; both are read as they
 /// meant, so shards of an older build still merge.
 pub const READABLE_SCHEMA_VERSIONS: [u32; 3] = [2, 3, SCHEMA_VERSION];
 
-/// Before schema 4 a clothoid config without `heading` ran with the observed heading: say so,
-/// since the default is now `steady_sideslip`.
-fn name_the_old_default_heading(results: &mut Value) {
+/// Before schema 4 a clothoid config without `heading` ran with the observed heading and one
+/// without `correction_lookahead_factor` without the correction lookahead: say so, since the
+/// defaults changed.
+fn name_the_old_defaults(results: &mut Value) {
     let Some(runs) = results.get_mut("runs").and_then(Value::as_array_mut) else {
         return;
     };
@@ -40,6 +42,8 @@ fn name_the_old_default_heading(results: &mut Value) {
         };
         if ctrl.get("type").and_then(Value::as_str) == Some("clothoid") {
             ctrl.entry("heading").or_insert_with(|| "observed".into());
+            ctrl.entry("correction_lookahead_factor")
+                .or_insert_with(|| 0.0.into());
         }
     }
 }
@@ -157,7 +161,7 @@ impl SuiteResults {
         }
         let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;
         if found < 4 {
-            name_the_old_default_heading(&mut value);
+            name_the_old_defaults(&mut value);
         }
         serde_json::from_value(value).map_err(parse_err)
     }

@@ -203,7 +203,11 @@ fn figure_eight_never_jumps_branch_at_the_crossing() {
 
 #[test]
 fn internals_describe_the_step() {
-    let cfg = ControllerConfig::Clothoid(ClothoidConfig::default());
+    // The published ranges, without the correction lookahead's shift from the 1 m start.
+    let cfg = ControllerConfig::Clothoid(ClothoidConfig {
+        correction_lookahead_factor: 0.0,
+        ..ClothoidConfig::default()
+    });
     let log = offset_start(&cfg, 1.0, 0.0);
     let it = &log[50].internals;
     assert!(it.lookahead_m.is_some_and(|l| (6.0..=13.0).contains(&l)));

@@ -65,8 +65,8 @@ fn recover(vehicle: &str, kmh: f64, offset_m: f64, controller: serde_json::Value
 }
 
 /// Measured bounds this controller holds: no divergence, the overshoot stays below the start
-/// offset and the tracking point settles within 12 s. (Issue target, not met yet at 80 and
-/// 89 km/h: overshoot ≤ 20 % and settling within 8 s.)
+/// offset and the tracking point settles within 12 s. (Issue target, met from 2 m but not from
+/// 0.5 or 1 m at 80 and 89 km/h: overshoot ≤ 20 % and settling within 8 s.)
 fn assert_recovers(vehicle: &str, kmh: f64, offset_m: f64) {
     let r = recover(vehicle, kmh, offset_m, paper_controller());
     assert!(!r.diverged, "{vehicle} {kmh} km/h {offset_m} m diverged");
@@ -75,13 +75,15 @@ fn assert_recovers(vehicle: &str, kmh: f64, offset_m: f64) {
 }
 
 /// The correction lookahead sizes the plan so the correction fits the lateral-acceleration
-/// budget; the paper's rate control tightens it instead, and the clipped command overshoots.
+/// budget; the paper's rate control (with its lead filter) tightens it instead, and the clipped
+/// command overshoots.
 #[test]
 fn correction_lookahead_keeps_a_two_metre_recovery_at_89_kmh_within_a_fifth_of_the_offset() {
-    let paper = recover("tractor_4x2", 89.0, 2.0, paper_controller());
-    let mut sized = paper_controller();
-    sized["correction_lookahead_factor"] = 4.0.into();
-    let sized = recover("tractor_4x2", 89.0, 2.0, sized);
+    let mut paper_law = paper_controller();
+    paper_law["correction_lookahead_factor"] = 0.0.into();
+    paper_law["lead"] = serde_json::json!({ "enabled": true });
+    let paper = recover("tractor_4x2", 89.0, 2.0, paper_law);
+    let sized = recover("tractor_4x2", 89.0, 2.0, paper_controller());
     assert!(!sized.diverged);
     assert!(
         paper.overshoot_m > 1.0,
@@ -130,8 +132,8 @@ fn circle_400m_at_80_kmh_holds_without_steer_rate_chatter() {
         assert!(out.failures.is_empty(), "{:?}", out.failures);
         // Entry transient: the 100 m run-in and the curve entry, about 8 s at 80 km/h. The
         // entry is a curvature step, which the steady-sideslip feed-forward meets with a
-        // steering transient that may touch the rate limit (0.68 s for the semitrailer); chatter
-        // is what stays once the truck is on the circle.
+        // steering transient that may touch the rate limit (0.03 s for the semitrailer, 0.68 s
+        // with the lead filter on); chatter is what stays once the truck is on the circle.
         let settled = |t: f64| t > 12.0;
         let rates: Vec<f64> = s
             .windows(2)

@@ -78,6 +78,9 @@ fn correction_budget_caps_the_commanded_lateral_acceleration() {
     for budget_g in [0.3, 0.1] {
         let mut cfg = ClothoidConfig::default();
         cfg.clothoid_limits.correction_lat_accel_mps2 = budget_g * G;
+        // The published lookaheads: the correction lookahead would lengthen the plan until
+        // the correction fits the budget, and the cap would never be reached.
+        cfg.correction_lookahead_factor = 0.0;
         let k = commands(cfg, 2.0, 60);
         let a: Vec<f64> = k.iter().map(|k| k.abs() * V_MPS * V_MPS / G).collect();
         assert!(

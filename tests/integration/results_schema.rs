@@ -42,7 +42,7 @@ fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
         );
     }
     // Written back, the typed results are the schema-2 file but for the version and the
-    // heading its clothoid runs used, now written out.
+    // heading and correction lookahead its clothoid runs used, now written out.
     let mut written = serde_json::to_value(&typed).unwrap();
     let mut expected = raw;
     for run in expected["runs"].as_array_mut().unwrap() {
@@ -50,6 +50,7 @@ fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
         assert_eq!(ctrl["type"], "clothoid");
         assert!(!ctrl.contains_key("heading"));
         ctrl.insert("heading".into(), "observed".into());
+        ctrl.insert("correction_lookahead_factor".into(), 0.0.into());
     }
     for v in [&mut written, &mut expected] {
         v.as_object_mut().unwrap().remove("schema_version");
