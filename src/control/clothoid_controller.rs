@@ -372,7 +372,10 @@ pub struct ClothoidConfig {
     /// +0.21 m, 2.5 s +0.08 m (the plan now cuts the change). The longer lookahead costs the
     /// curved roads: 2.0 s everywhere raises the I-5 steer-axle RMS from 0.017 to 0.26 m and
     /// (1.0 s) ISO 3888-1 leaves its cones, because the stiffness of the position loop falls as
-    /// 1/L². So the default stays 0 and the shipped suites set 2.0 s for the FHWA runs only.
+    /// 1/L². So the default stays 0 and the shipped suites set a floor for the FHWA runs only.
+    /// Those numbers are with the lead filter on; with it off (the default) the same sweep
+    /// gives 1.6 s 4 runs out, 1.8 s 2 out, 2.0 s +0.04 m, 2.2 s +0.15 m, **2.3 s +0.20 m**,
+    /// 2.4 s +0.17 m, 2.6 s +0.10 m, 2.8 s +0.04 m, and the shipped suites use 2.3 s.
     pub min_lookahead_time_s: f64,
     /// Correction lookahead factor k, default 4 [measured], 0 = off: shift the range up, like
     /// the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the CTE e
