@@ -367,7 +367,7 @@ impl<'a> CheckedSuite<'a> {
             source: e,
         })?;
         let _lock = lock_out_dir(out_dir)?;
-        let shared = Workers {
+        let workers = Workers {
             opts,
             interrupt,
             recordings: plan_recordings(&self.planned, &opts.rerun, out_dir)?,
@@ -375,7 +375,7 @@ impl<'a> CheckedSuite<'a> {
             errors: Mutex::new(Vec::new()),
         };
         // Written before any physics runs: a shard killed from here on reads as incomplete.
-        locked(&shared.results).write(out_dir)?;
+        locked(&workers.results).write(out_dir)?;
         let multi = MultiProgress::new();
         if !opts.progress {
             multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -398,10 +398,10 @@ impl<'a> CheckedSuite<'a> {
                 let bar = multi.add(ProgressBar::new(100));
                 bar.set_style(style.clone());
                 bar.set_prefix(scenario.name.clone());
-                self.run_scenario(&shared, scenario, key, &bar);
+                self.run_scenario(&workers, scenario, key, &bar);
             });
         });
-        self.finish(shared)
+        self.finish(workers)
     }
 
     /// The results file before any run: every selected scenario not finished.
@@ -869,7 +869,7 @@ pub fn single_run_suite(
 /// `--controller`: `exec:COMMAND`, a controller JSON file, `lqr` (its model from the vehicle
 /// file) or a controller type with its defaults.
 fn controller_from_arg(controller: &str, vehicle: &str) -> Result<ControllerConfig, RunnerError> {
-    let cfg = if let Some(line) = controller.strip_prefix("exec:") {
+    Ok(if let Some(line) = controller.strip_prefix("exec:") {
         let command = crate::control::split_command_line(line)
             .map_err(|e| SimError::Config(format!("--controller '{controller}': {e}")))?;
         ControllerConfig::External(crate::control::ExternalConfig::for_command(command))
@@ -901,8 +901,7 @@ fn controller_from_arg(controller: &str, vehicle: &str) -> Result<ControllerConf
                 "--controller '{controller}': {e} (give a controller type or a JSON file)"
             ))
         })?
-    };
-    Ok(cfg)
+    })
 }
 
 /// `--speed`: a constant km/h or a speed-profile CSV, both capped by curvature.

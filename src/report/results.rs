@@ -26,6 +26,10 @@ pub const SCHEMA_VERSION: u32 = 4;
 /// meant, so shards of an older build still merge.
 pub const READABLE_SCHEMA_VERSIONS: [u32; 3] = [2, 3, SCHEMA_VERSION];
 
+/// The schema from which a clothoid config's left-out `heading` and
+/// `correction_lookahead_factor` mean today's defaults.
+const CLOTHOID_DEFAULTS_SINCE: u32 = 4;
+
 /// Before schema 4 a clothoid config without `heading` ran with the observed heading and one
 /// without `correction_lookahead_factor` without the correction lookahead: say so, since the
 /// defaults changed.
@@ -159,10 +163,11 @@ impl SuiteResults {
                 readable: READABLE_SCHEMA_VERSIONS.to_vec(),
             });
         }
-        let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;
-        if found < 4 {
-            name_the_old_defaults(&mut value);
+        if found >= CLOTHOID_DEFAULTS_SINCE {
+            return serde_json::from_str(&text).map_err(parse_err);
         }
+        let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;
+        name_the_old_defaults(&mut value);
         serde_json::from_value(value).map_err(parse_err)
     }
 
