@@ -481,7 +481,7 @@ impl Bench {
         let lqr_model = crate::vehicle::VehicleParams::from_file(&vehicle_file)
             .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
             .map_err(|e| sim::SimError::Config(e.to_string()))?;
-        let controllers: [(&str, serde_json::Value); 6] = [
+        let controllers: [(&str, serde_json::Value); 7] = [
             (
                 "clothoid (all enhancements)",
                 serde_json::json!({"type": "clothoid", "curvature_map": {"type": "lut"}}),
@@ -502,6 +502,10 @@ impl Bench {
                 "lqr",
                 serde_json::json!({"type": "lqr", "model": lqr_model}),
             ),
+            (
+                "mpc",
+                serde_json::json!({"type": "mpc", "model": lqr_model}),
+            ),
         ];
         for (label, cfg) in controllers {
             let cfg: ControllerConfig =
@@ -514,10 +518,13 @@ impl Bench {
             )?)?;
             let out = sim::run(&prep, &never)?;
             let timing = crate::metrics::Timing::of(&out.trace, 1.0);
-            // Reported targets (not enforced): 50 µs for the paper's controller, 20 µs for the LQR.
+            // Reported targets (not enforced): 50 µs for the paper's controller, 20 µs for the LQR,
+            // 2 ms for the MPC.
             let target_us = match label {
                 "clothoid (all enhancements)" => Some(50.0),
                 "lqr" => Some(20.0),
+                // The target: p99 under 20 % of the 10 ms period at N = 50.
+                "mpc" => Some(2000.0),
                 _ => None,
             };
             for (q, v) in [

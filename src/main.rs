@@ -56,7 +56,7 @@ enum Command {
         /// Vehicle file, e.g. vehicles/tractor_semitrailer.json.
         #[arg(long)]
         vehicle: String,
-        /// Controller type (clothoid, pure_pursuit, adaptive_pure_pursuit, stanley), a JSON
+        /// Controller type (clothoid, pure_pursuit, adaptive_pure_pursuit, stanley, lqr, mpc), a JSON
         /// file, or `exec:"python3 my_ctrl.py"`: an external process with the protocol's
         /// defaults (words split shell style: quotes and backslashes, no variables), see
         /// docs/external-controller.md.

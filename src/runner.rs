@@ -866,8 +866,8 @@ pub fn single_run_suite(
     })
 }
 
-/// `--controller`: `exec:COMMAND`, a controller JSON file, `lqr` (its model from the vehicle
-/// file) or a controller type with its defaults.
+/// `--controller`: `exec:COMMAND`, a controller JSON file, `lqr` or `mpc` (the model from the
+/// vehicle file) or a controller type with its defaults.
 fn controller_from_arg(controller: &str, vehicle: &str) -> Result<ControllerConfig, RunnerError> {
     Ok(if let Some(line) = controller.strip_prefix("exec:") {
         let command = crate::control::split_command_line(line)
@@ -887,14 +887,12 @@ fn controller_from_arg(controller: &str, vehicle: &str) -> Result<ControllerConf
         cfg.validate()
             .map_err(|e| SimError::Config(format!("{controller}: {e}")))?;
         cfg
-    } else if controller == "lqr" {
-        // The LQR's linear model is the vehicle file's own.
+    } else if controller == "lqr" || controller == "mpc" {
+        // The model-based controllers' linear model is the vehicle file's own.
         let model = crate::control::SingleTrackModel::from_vehicle_file(Path::new(vehicle))
-            .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?;
-        ControllerConfig::Lqr(
-            serde_json::from_value(serde_json::json!({ "model": model }))
-                .map_err(|e| SimError::Config(format!("--controller lqr: {e}")))?,
-        )
+            .map_err(|e| SimError::Config(format!("--controller {controller}: {e}")))?;
+        serde_json::from_value(serde_json::json!({ "type": controller, "model": model }))
+            .map_err(|e| SimError::Config(format!("--controller {controller}: {e}")))?
     } else {
         serde_json::from_value(serde_json::json!({ "type": controller })).map_err(|e| {
             SimError::Config(format!(

@@ -212,6 +212,20 @@ impl Core {
         self.internals.rate_saturated = r;
         out
     }
+
+    /// [`Core::finish`], then the output pushed onto a command history (newest first), for the
+    /// model-based controllers that predict with the commands they sent.
+    pub(super) fn finish_into(
+        &mut self,
+        demand_rad: f64,
+        obs: &Observation,
+        history_rad: &mut [f64],
+    ) -> f64 {
+        let out = self.finish(demand_rad, obs);
+        history_rad.rotate_right(1);
+        history_rad[0] = out;
+        out
+    }
 }
 
 enum PursuitLaw {

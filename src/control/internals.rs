@@ -47,4 +47,6 @@ pub struct ControllerInternals {
     pub lut_saturated: bool,
     pub steer_saturated: bool,
     pub rate_saturated: bool,
+    /// The optimiser's QP gave no solution this step (its status); the step fell back.
+    pub solver_failure: Option<&'static str>,
 }

@@ -27,6 +27,7 @@ use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
     Observation, SteerLimits, TrackingPoint, invalid, non_negative, positive,
 };
+use crate::road::Projection;
 use crate::vehicle::{VehicleError, VehicleParams};
 
 /// Linear single-track data of the tractor; `SingleTrackModel::from_vehicle` reads it off a
@@ -78,7 +79,7 @@ impl SingleTrackModel {
         Self::from_vehicle(&VehicleParams::from_file(path)?)
     }
 
-    fn validate(&self) -> Result<(), ControlError> {
+    pub(super) fn validate(&self) -> Result<(), ControlError> {
         positive("model.mass_kg", self.mass_kg)?;
         positive("model.yaw_inertia_kgm2", self.yaw_inertia_kgm2)?;
         positive("model.wheelbase_m", self.wheelbase_m)?;
@@ -117,7 +118,7 @@ impl SingleTrackModel {
         Ok(())
     }
 
-    fn delay_steps(&self) -> usize {
+    pub(super) fn delay_steps(&self) -> usize {
         (self.steer_delay_s / CONTROL_PERIOD_S).round() as usize
     }
 
@@ -152,7 +153,7 @@ impl SingleTrackModel {
 
     /// Steady-state steer δ_ss and heading error e_ψ,ss on a path of curvature κ at speed v
     /// (Rajamani sections 3.3–3.4, with the vehicle's understeer gradient in δ_ss).
-    fn steady_state(&self, speed_mps: f64, curvature_1pm: f64) -> (f64, f64) {
+    pub(super) fn steady_state(&self, speed_mps: f64, curvature_1pm: f64) -> (f64, f64) {
         let v2 = speed_mps * speed_mps;
         let lf = self.cg_behind_steer_axle_m;
         let lr = self.wheelbase_m - lf;
@@ -165,7 +166,7 @@ impl SingleTrackModel {
 }
 
 /// Delay chains longer than this (0.5 s) are refused: the model would be mostly delay.
-const MAX_DELAY_STEPS: usize = 50;
+pub(super) const MAX_DELAY_STEPS: usize = 50;
 
 /// Diagonal LQR weights per control step. Units make each term dimensionless; defaults from
 /// the paper-road tuning (README, "Baselines").
@@ -200,7 +201,7 @@ impl Default for LqrWeights {
 }
 
 impl LqrWeights {
-    fn validate(&self) -> Result<(), ControlError> {
+    pub(super) fn validate(&self) -> Result<(), ControlError> {
         non_negative("weights.lateral_per_m2", self.lateral_per_m2)?;
         non_negative(
             "weights.lateral_rate_s2_per_m2",
@@ -242,7 +243,7 @@ impl Default for SpeedSchedule {
 }
 
 impl SpeedSchedule {
-    fn validate(&self) -> Result<(), ControlError> {
+    pub(super) fn validate(&self) -> Result<(), ControlError> {
         positive("schedule.min_speed_mps", self.min_speed_mps)?;
         positive("schedule.step_mps", self.step_mps)?;
         if !(self.max_speed_mps.is_finite() && self.max_speed_mps >= self.min_speed_mps) {
@@ -263,7 +264,7 @@ impl SpeedSchedule {
         Ok(())
     }
 
-    fn speeds(&self) -> Vec<f64> {
+    pub(super) fn speeds(&self) -> Vec<f64> {
         let n = ((self.max_speed_mps - self.min_speed_mps) / self.step_mps).floor() as usize;
         (0..=n.min(MAX_SCHEDULE_POINTS))
             .map(|i| self.min_speed_mps + i as f64 * self.step_mps)
@@ -350,49 +351,66 @@ impl LqrConfig {
 
     /// Discretise the augmented model at `speed_mps` and solve its Riccati equation.
     pub fn design(&self, speed_mps: f64) -> Result<LqrDesign, ControlError> {
-        let (ac, bc) = self.model.continuous(speed_mps);
-        let (ad, bd) = zoh(&ac, &bc, CONTROL_PERIOD_S);
-        let d = self.model.delay_steps();
-        let nh = d.max(1);
-        let n = 5 + nh;
-        let mut a = DMatrix::zeros(n, n);
-        let mut b = DMatrix::zeros(n, 1);
-        a.view_mut((0, 0), (5, 5)).copy_from(&ad);
-        // The command acting now is u_{k−d}; with no delay it is u_{k−1} + Δu_k.
-        let acting = 5 + d.max(1) - 1;
-        a.view_mut((0, acting), (5, 1)).copy_from(&bd);
-        if d == 0 {
-            b.view_mut((0, 0), (5, 1)).copy_from(&bd);
-        }
-        a[(5, 5)] = 1.0;
-        b[(5, 0)] = 1.0;
-        for j in 1..nh {
-            a[(5 + j, 5 + j - 1)] = 1.0;
-        }
-        let w = &self.weights;
-        let mut q = DMatrix::zeros(n, n);
-        for (i, v) in [
-            w.lateral_per_m2,
-            w.lateral_rate_s2_per_m2,
-            w.heading_per_rad2,
-            w.heading_rate_s2_per_rad2,
-            w.steer_per_rad2,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            q[(i, i)] = v;
-        }
-        let r = w.steer_rate_s2_per_rad2 / (CONTROL_PERIOD_S * CONTROL_PERIOD_S);
-        let p = solve_dare(&a, &b, &q, r).ok_or_else(|| {
-            invalid(
-                "weights",
-                format!("the Riccati equation has no stabilising solution at {speed_mps} m/s"),
-            )
-        })?;
-        let k = lqr_gain(&a, &b, &p, r);
-        Ok(LqrDesign { a, b, q, r, p, k })
+        design(
+            &self.model,
+            &self.weights,
+            speed_mps,
+            CONTROL_PERIOD_S,
+            self.model.delay_steps(),
+        )
     }
+}
+
+/// The augmented design of `model` at one speed, sampled every `dt_s` with a chain of
+/// `delay_steps` past commands (at least one: the previous command, which the input Δu
+/// changes). The rate weight is per (δ̇·dt)², so it means the same at any `dt_s`.
+pub(super) fn design(
+    model: &SingleTrackModel,
+    w: &LqrWeights,
+    speed_mps: f64,
+    dt_s: f64,
+    d: usize,
+) -> Result<LqrDesign, ControlError> {
+    let (ac, bc) = model.continuous(speed_mps);
+    let (ad, bd) = zoh(&ac, &bc, dt_s);
+    let nh = d.max(1);
+    let n = 5 + nh;
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, 1);
+    a.view_mut((0, 0), (5, 5)).copy_from(&ad);
+    // The command acting now is u_{k−d}; with no delay it is u_{k−1} + Δu_k.
+    let acting = 5 + d.max(1) - 1;
+    a.view_mut((0, acting), (5, 1)).copy_from(&bd);
+    if d == 0 {
+        b.view_mut((0, 0), (5, 1)).copy_from(&bd);
+    }
+    a[(5, 5)] = 1.0;
+    b[(5, 0)] = 1.0;
+    for j in 1..nh {
+        a[(5 + j, 5 + j - 1)] = 1.0;
+    }
+    let mut q = DMatrix::zeros(n, n);
+    for (i, v) in [
+        w.lateral_per_m2,
+        w.lateral_rate_s2_per_m2,
+        w.heading_per_rad2,
+        w.heading_rate_s2_per_rad2,
+        w.steer_per_rad2,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        q[(i, i)] = v;
+    }
+    let r = w.steer_rate_s2_per_rad2 / (dt_s * dt_s);
+    let p = solve_dare(&a, &b, &q, r).ok_or_else(|| {
+        invalid(
+            "weights",
+            format!("the Riccati equation has no stabilising solution at {speed_mps} m/s"),
+        )
+    })?;
+    let k = lqr_gain(&a, &b, &p, r);
+    Ok(LqrDesign { a, b, q, r, p, k })
 }
 
 /// K = (R + BᵀPB)⁻¹·BᵀPA for a single input, as a column.
@@ -494,15 +512,7 @@ pub struct Lqr {
 impl Lqr {
     pub fn new(cfg: LqrConfig, geom: &ControlGeometry) -> Result<Self, ControlError> {
         cfg.validate()?;
-        if (cfg.model.wheelbase_m - geom.wheelbase_m).abs() > 1e-3 {
-            return Err(invalid(
-                "model.wheelbase_m",
-                format!(
-                    "{} m, but the vehicle's wheelbase is {} m (model of another vehicle?)",
-                    cfg.model.wheelbase_m, geom.wheelbase_m
-                ),
-            ));
-        }
+        check_wheelbase(&cfg.model, geom)?;
         let speeds_mps = cfg.schedule.speeds();
         let gains = speeds_mps
             .iter()
@@ -554,11 +564,47 @@ impl Lqr {
     }
 }
 
+/// A model of another vehicle is refused: its wheelbase must be the vehicle's.
+pub(super) fn check_wheelbase(
+    model: &SingleTrackModel,
+    geom: &ControlGeometry,
+) -> Result<(), ControlError> {
+    if (model.wheelbase_m - geom.wheelbase_m).abs() > 1e-3 {
+        return Err(invalid(
+            "model.wheelbase_m",
+            format!(
+                "{} m, but the vehicle's wheelbase is {} m (model of another vehicle?)",
+                model.wheelbase_m, geom.wheelbase_m
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The measured error state [e_y, ė_y, e_ψ, ė_ψ, δ] of the single-track model about its steady
+/// state on the path at `pr` (curvature `kappa_1pm`, heading error `heading_ss_rad`, steer
+/// `steer_ss_rad`).
+pub(super) fn error_state(
+    obs: &Observation,
+    pr: &Projection,
+    kappa_1pm: f64,
+    heading_ss_rad: f64,
+    steer_ss_rad: f64,
+) -> [f64; 5] {
+    let path_heading_rad = obs.body_heading_rad + pr.heading_error_rad;
+    [
+        pr.lateral_m,
+        obs.speed_mps * (obs.heading_rad - path_heading_rad).sin(),
+        -pr.heading_error_rad - heading_ss_rad,
+        obs.yaw_rate_radps - obs.speed_mps * kappa_1pm,
+        obs.steer_measured_rad - steer_ss_rad,
+    ]
+}
+
 impl LateralController for Lqr {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let v = obs.speed_mps.abs();
-        let path_heading_rad = obs.body_heading_rad + pr.heading_error_rad;
         let kappa_now = obs.road.eval_plan(pr.s_m).curvature_1pm;
         let kappa_ff = self.preview_curvature(obs, pr.s_m, v);
         let design_v = v.max(self.cfg.schedule.min_speed_mps);
@@ -570,13 +616,7 @@ impl LateralController for Lqr {
         let mut k = [0.0; 5 + MAX_DELAY_STEPS];
         let k = &mut k[..5 + self.history_rad.len()];
         self.gain(v, k);
-        let state = [
-            pr.lateral_m,
-            obs.speed_mps * (obs.heading_rad - path_heading_rad).sin(),
-            -pr.heading_error_rad - heading_ss,
-            obs.yaw_rate_radps - obs.speed_mps * kappa_now,
-            obs.steer_measured_rad - steer_ff,
-        ];
+        let state = error_state(obs, &pr, kappa_now, heading_ss, steer_ff);
         let mut du = 0.0;
         for (z, g) in state.iter().zip(&k[..5]) {
             du -= z * g;
@@ -587,10 +627,9 @@ impl LateralController for Lqr {
         let it = &mut self.core.internals;
         it.curvature_cmd_1pm = Some(kappa_ff);
         it.lookahead_m = Some(v * self.preview_time_s);
-        let out = self.core.finish(self.history_rad[0] + du, obs);
-        self.history_rad.rotate_right(1);
-        self.history_rad[0] = out;
-        Ok(out)
+        Ok(self
+            .core
+            .finish_into(self.history_rad[0] + du, obs, &mut self.history_rad))
     }
 
     fn internals(&self) -> &ControllerInternals {

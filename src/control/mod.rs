@@ -14,6 +14,7 @@ mod lead;
 mod lookahead;
 mod lqr;
 mod maps;
+mod mpc;
 pub mod speed;
 
 use std::sync::Arc;
@@ -50,6 +51,7 @@ pub use lqr::{
     lqr_gain, solve_dare, zoh,
 };
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
+pub use mpc::{Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, unconstrained_optimum};
 
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
 pub const CONTROL_PERIOD_S: f64 = 0.01;
@@ -331,6 +333,8 @@ pub enum ControllerConfig {
     External(ExternalConfig),
     /// LQR with preview on the dynamic single-track error model.
     Lqr(LqrConfig),
+    /// Linear MPC on the same model, with steer and steer-rate constraints.
+    Mpc(MpcConfig),
 }
 
 impl ControllerConfig {
@@ -353,6 +357,7 @@ impl ControllerConfig {
             Self::Stanley(c) => c.validate(),
             Self::External(c) => c.validate(),
             Self::Lqr(c) => c.validate(),
+            Self::Mpc(c) => c.validate(),
         }
     }
 
@@ -372,6 +377,7 @@ impl ControllerConfig {
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
             Self::External(c) => Box::new(ExternalController::new(c.clone(), geom)?),
             Self::Lqr(c) => Box::new(Lqr::new(*c, geom)?),
+            Self::Mpc(c) => Box::new(Mpc::new(*c, geom)?),
         })
     }
 
@@ -383,6 +389,7 @@ impl ControllerConfig {
             Self::Stanley(_) => TrackingPoint::SteerAxle,
             Self::External(c) => c.tracking_point,
             Self::Lqr(c) => c.tracking_point(),
+            Self::Mpc(c) => c.tracking_point(),
         }
     }
 
@@ -395,6 +402,7 @@ impl ControllerConfig {
             Self::Stanley(_) => "stanley",
             Self::External(_) => "external",
             Self::Lqr(_) => "lqr",
+            Self::Mpc(_) => "mpc",
         }
     }
 
@@ -415,7 +423,7 @@ impl ControllerConfig {
             Self::Clothoid(c) => Some(c.curvature_map),
             Self::PurePursuit(c) => Some(c.curvature_map),
             Self::AdaptivePurePursuit(c) => Some(c.curvature_map),
-            Self::Stanley(_) | Self::External(_) | Self::Lqr(_) => None,
+            Self::Stanley(_) | Self::External(_) | Self::Lqr(_) | Self::Mpc(_) => None,
         }
     }
 

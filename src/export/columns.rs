@@ -345,6 +345,11 @@ fn controller_columns(c: &mut Columns) {
         |s| s.controller.no_survivor,
     );
     c.flag(
+        "controller_solver_failed",
+        "the controller's QP gave no solution this step (see the run's events for the status)",
+        |s| s.controller.solver_failure.is_some(),
+    );
+    c.flag(
         "controller_lut_saturated",
         "the curvature-to-steer table saturated",
         |s| s.controller.lut_saturated,

@@ -141,9 +141,16 @@ pub struct ScenarioMetrics {
     /// Steps where no clothoid candidate survived the checks.
     pub no_survivor_steps: usize,
     pub lut_saturated_steps: usize,
+    /// Steps where the controller's QP gave no solution (the MPC fell back).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub solver_failure_steps: usize,
     /// Body corners crossing the lane edge, whole run.
     pub lane_departures: Vec<Departure>,
     pub lane: LaneMetrics,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Smallest start offset of the tracking point that makes a run a recovery, m.
@@ -341,6 +348,10 @@ impl ScenarioMetrics {
             time_per_class_s,
             no_survivor_steps: win.iter().filter(|s| s.controller.no_survivor).count(),
             lut_saturated_steps: win.iter().filter(|s| s.controller.lut_saturated).count(),
+            solver_failure_steps: win
+                .iter()
+                .filter(|s| s.controller.solver_failure.is_some())
+                .count(),
             lane_departures,
             lane: lane_metrics(trace, lanes),
         })

@@ -593,6 +593,7 @@ fn event_text(event: &Event) -> String {
         EventKind::ControllerFailure => "controller failure".to_owned(),
         EventKind::Saturation { channel } => format!("saturation ({channel})"),
         EventKind::NoProgress { reason } => format!("no progress ({reason})"),
+        EventKind::SolverFailure { status } => format!("solver failure ({status})"),
     };
     format!("{what}: {}", event.message)
 }
@@ -601,6 +602,7 @@ fn event_level(kind: &EventKind) -> TextLogLevel {
     match kind {
         EventKind::LaneDeparture { .. } => TextLogLevel::WARN.into(),
         EventKind::Saturation { .. } => TextLogLevel::INFO.into(),
+        EventKind::SolverFailure { .. } => TextLogLevel::WARN.into(),
         EventKind::Divergence { .. }
         | EventKind::ControllerFailure
         | EventKind::NoProgress { .. } => TextLogLevel::ERROR.into(),

@@ -509,6 +509,8 @@ pub struct Simulation<P: Borrow<Prepared>> {
     sensor: Sensor,
     /// Steer angle, steer rate, LUT: whether each was saturated at the last tick.
     saturated: [bool; 3],
+    /// The controller's optimiser status at the last tick, if it failed.
+    solver_failure: Option<&'static str>,
     slip_lp_rad: f64,
     /// The tick observed and not yet applied.
     pending: Option<Tick>,
@@ -538,6 +540,7 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             corners: super::corners::CornerProbe::new(&p.params, start_station),
             sensor: Sensor::new(scn.disturbances.sensing.as_ref(), scn.seed),
             saturated: [false; 3],
+            solver_failure: None,
             slip_lp_rad: 0.0,
             pending: None,
             ended: false,
@@ -747,7 +750,8 @@ impl<P: Borrow<Prepared>> Simulation<P> {
         Ok(target)
     }
 
-    /// An event for each saturation channel that became active at this tick.
+    /// An event for each saturation channel that became active at this tick, and for the
+    /// controller's optimiser when it starts failing (or fails differently).
     fn saturation_events(&mut self, tick: &Tick, internals: &ControllerInternals) {
         for (flag, (i, channel)) in [
             internals.steer_saturated,
@@ -769,6 +773,18 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             }
             self.saturated[i] = flag;
         }
+        if internals.solver_failure.is_some() && internals.solver_failure != self.solver_failure {
+            let status = internals.solver_failure.unwrap_or_default();
+            self.events.push(Event {
+                time_s: tick.time_s,
+                station_m: tick.station_m,
+                kind: EventKind::SolverFailure {
+                    status: status.into(),
+                },
+                message: format!("the controller's QP gave no solution ({status}); fell back to the unconstrained optimum"),
+            });
+        }
+        self.solver_failure = internals.solver_failure;
     }
 
     /// End station, duration, time limit or stall at the last sample (the latter two as

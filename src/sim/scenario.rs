@@ -160,7 +160,7 @@ pub struct ControllerVariant {
     pub label: Option<String>,
     /// A controller config. One of the scenario's own `controller` type is merged over that
     /// controller (so a scenario's tuning of it carries over); one of another type replaces it.
-    /// An `lqr` without `model` gets the vehicle file's, as for any scenario.
+    /// An `lqr` or `mpc` without `model` gets the vehicle file's, as for any scenario.
     pub controller: Value,
 }
 
@@ -337,7 +337,7 @@ impl Suite {
                             origin.display()
                         ))
                     };
-                    fill_lqr_model(&mut v, base_dir, &mut models)
+                    fill_linear_model(&mut v, base_dir, &mut models)
                         .map_err(|e| named(format!(".model: {e}")))?;
                     if let Some(c) = v.get("controller") {
                         serde_json::from_value::<ControllerConfig>(c.clone())
@@ -549,16 +549,17 @@ fn expand_controllers(base: &Value, list: &[ControllerVariant]) -> Result<Vec<Va
     Ok(runs)
 }
 
-/// An `lqr` controller without `model` gets the scenario vehicle file's
+/// An `lqr` or `mpc` controller without `model` gets the scenario vehicle file's
 /// ([`SingleTrackModel::from_vehicle`]: the file as the controllers know it, before any
 /// disturbance), each file read once.
-fn fill_lqr_model(
+fn fill_linear_model(
     v: &mut Value,
     base_dir: &Path,
     models: &mut HashMap<PathBuf, SingleTrackModel>,
 ) -> Result<(), String> {
     let needs_model = v.get("controller").is_some_and(|c| {
-        c.get("type").and_then(Value::as_str) == Some("lqr") && c.get("model").is_none()
+        matches!(c.get("type").and_then(Value::as_str), Some("lqr" | "mpc"))
+            && c.get("model").is_none()
     });
     if !needs_model {
         return Ok(());

@@ -150,6 +150,9 @@ pub enum EventKind {
     Saturation { channel: String },
     /// The run was stopped for not reaching its end: `time_limit` or `stall`.
     NoProgress { reason: String },
+    /// The controller's optimiser (the MPC's QP) returned no solution: its status. Further
+    /// failing steps with the same status are counted in the metrics, not repeated here.
+    SolverFailure { status: String },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -82,8 +82,8 @@ fn tracking_point_off_the_vehicle_is_rejected() {
 
 #[test]
 fn unknown_controller_and_unknown_field_are_named() {
-    let e = err(r#"{"type": "mpc"}"#);
-    assert!(e.contains("mpc") && e.contains("line 1"), "{e}");
+    let e = err(r#"{"type": "nmpc"}"#);
+    assert!(e.contains("nmpc") && e.contains("line 1"), "{e}");
     let e = err(r#"{"type": "stanley", "k_per_s": 0.5, "gain_typo": 1}"#);
     assert!(e.contains("gain_typo"), "{e}");
     let e = err(r#"{"type": "clothoid", "frechet": {"enabeld": true}}"#);

@@ -11,6 +11,7 @@ mod control_closed_loop;
 mod control_config;
 mod control_geometry;
 mod control_lqr;
+mod control_mpc;
 mod control_recovery;
 mod control_speed;
 mod disturbance_crosswind;

@@ -1,0 +1,643 @@
+//! Linear MPC (`"type": "mpc"`): the model-based baseline with constraints, in the formulation of
+//! Autoware's `mpc_lateral_controller` (a dynamic single-track error model with a first-order
+//! steering lag, the steering delay compensated by predicting the state over it, a QP solved
+//! every control step).
+//!
+//! Model: the LQR's (Rajamani section 2.5 with the actuator lag, see [`super::lqr`]), in
+//! deviation coordinates about the steady state of each previewed curvature, with the previous
+//! command as a state: z̃ = [e_y, ė_y, e_ψ − e_ψ,ss(κ), ė_ψ, δ − δ_ss(κ), u₋₁ − δ_ss(κ)]. A
+//! curvature change from κ_j to κ_{j+1} moves the steady state, which enters as the known
+//! disturbance σ·(κ_j − κ_{j+1}); the previewed curvature over the whole horizon is what an MPC
+//! adds over the LQR.
+//!
+//! Each step:
+//! 1. the error state is measured as for the LQR and predicted over the steering delay with the
+//!    commands already sent (Autoware's input-delay compensation);
+//! 2. over N steps of `horizon.step_s` the QP min ½UᵀHU + qᵀU over the commands U is built from
+//!    matrices condensed at start-up on the speed grid (interpolated linearly between grid
+//!    speeds), cost Σ z̃ᵀQz̃ + R·Δu² with the LQR's weights and the Riccati solution as the
+//!    terminal weight (so the unconstrained MPC on the linear model is the LQR);
+//! 3. constraints |u_j| ≤ δ_max and |u_j − u_{j−1}| ≤ δ̇_max·Δt, Δt the control period for the
+//!    first move (the next step re-plans) and `horizon.step_s` after it;
+//! 4. the QP is solved by Clarabel (an interior-point solver, pure Rust). Interior-point methods
+//!    have no warm start of the iterate; the solver object, its equilibration and its KKT
+//!    factorisation's symbolic analysis are kept between steps and only P, q and b are updated.
+//!    A step whose solve does not return `Solved`/`AlmostSolved` sends the unconstrained
+//!    optimum (through the shared saturations) and reports the status as an event.
+//!
+//! The trailer of a tractor-semitrailer is not modelled (as for the LQR).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    SolverStatus,
+};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::baselines::Core;
+use super::lqr::{self, LqrDesign, LqrWeights, MAX_DELAY_STEPS, SingleTrackModel, SpeedSchedule};
+use super::{
+    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
+    Observation, SteerLimits, TrackingPoint, invalid,
+};
+
+/// The prediction horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcHorizon {
+    /// N, 50 prediction steps (the performance target is set at N = 50).
+    pub steps: usize,
+    /// Prediction step, s; a whole number of control periods. 0.05 s [ENG]: with N = 50 the
+    /// horizon is 2.5 s, 62 m of preview at 25 m/s, longer than the truck's yaw and lateral
+    /// settling; Autoware's default is 50 × 0.1 s.
+    pub step_s: f64,
+}
+
+impl Default for MpcHorizon {
+    fn default() -> Self {
+        Self {
+            steps: 50,
+            step_s: 0.05,
+        }
+    }
+}
+
+/// Bounds on the QP's size and the start-up work.
+const MAX_HORIZON_STEPS: usize = 200;
+const MAX_STEP_PERIODS: usize = 50;
+
+impl MpcHorizon {
+    fn validate(&self) -> Result<(), ControlError> {
+        if !(1..=MAX_HORIZON_STEPS).contains(&self.steps) {
+            return Err(invalid(
+                "horizon.steps",
+                format!("{} is not in 1 … {MAX_HORIZON_STEPS}", self.steps),
+            ));
+        }
+        let periods = self.step_s / CONTROL_PERIOD_S;
+        if !(self.step_s.is_finite()
+            && (periods - periods.round()).abs() < 1e-9
+            && (1.0..=MAX_STEP_PERIODS as f64).contains(&periods.round()))
+        {
+            return Err(invalid(
+                "horizon.step_s",
+                format!(
+                    "{} s is not a whole number (1 … {MAX_STEP_PERIODS}) of {CONTROL_PERIOD_S} s control periods",
+                    self.step_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `{"type": "mpc", "model": {...}, ...}`: see the module documentation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MpcConfig {
+    /// The vehicle's linear model, as for the LQR (a suite scenario may leave it out: the suite
+    /// loader fills in its vehicle file's).
+    pub model: SingleTrackModel,
+    /// Stage weights per control period, the LQR's (and its defaults).
+    #[serde(default)]
+    pub weights: LqrWeights,
+    #[serde(default)]
+    pub horizon: MpcHorizon,
+    /// Speeds the QP is condensed at.
+    #[serde(default)]
+    pub schedule: SpeedSchedule,
+    /// Interior-point iterations per solve before the step counts as a solver failure; 50
+    /// [ENG] (Clarabel's own default is 200).
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: u32,
+    #[serde(default)]
+    pub limits: SteerLimits,
+}
+
+fn default_max_iterations() -> u32 {
+    50
+}
+
+impl MpcConfig {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        self.model.validate()?;
+        self.weights.validate()?;
+        self.horizon.validate()?;
+        self.schedule.validate()?;
+        if !(1..=1000).contains(&self.max_iterations) {
+            return Err(invalid(
+                "max_iterations",
+                format!("{} is not in 1 … 1000", self.max_iterations),
+            ));
+        }
+        self.limits.validate("limits")
+    }
+
+    /// The CG on the tractor centreline, as for the LQR.
+    pub fn tracking_point(&self) -> TrackingPoint {
+        TrackingPoint::Centreline {
+            behind_steer_axle_m: self.model.cg_behind_steer_axle_m,
+        }
+    }
+
+    /// The weights of one prediction step: the stage weights are per control period, so a step
+    /// of k periods weighs k times as much (the cost approximates the same integral).
+    fn step_weights(&self) -> LqrWeights {
+        let k = self.horizon.step_s / CONTROL_PERIOD_S;
+        let w = self.weights;
+        LqrWeights {
+            lateral_per_m2: w.lateral_per_m2 * k,
+            lateral_rate_s2_per_m2: w.lateral_rate_s2_per_m2 * k,
+            heading_per_rad2: w.heading_per_rad2 * k,
+            heading_rate_s2_per_rad2: w.heading_rate_s2_per_rad2 * k,
+            steer_per_rad2: w.steer_per_rad2 * k,
+            steer_rate_s2_per_rad2: w.steer_rate_s2_per_rad2 * k,
+        }
+    }
+
+    /// The condensed QP at one speed, with the Riccati solution of the prediction model as the
+    /// terminal weight.
+    pub fn problem(&self, speed_mps: f64) -> Result<MpcProblem, ControlError> {
+        let d = self.prediction_design(speed_mps)?;
+        Ok(MpcProblem::condense(
+            &d.a,
+            &d.b,
+            &d.q,
+            d.r,
+            &d.p,
+            &self.steady_state_per_curvature(speed_mps),
+            self.horizon.steps,
+        ))
+    }
+
+    /// The prediction model z̃_{k+1} = A·z̃_k + B·Δu_k at one speed (no delay chain: the delay is
+    /// predicted over before the horizon), sampled at `horizon.step_s`, with its Riccati
+    /// solution and gain: the infinite-horizon LQR the unconstrained MPC equals.
+    pub fn prediction_design(&self, speed_mps: f64) -> Result<LqrDesign, ControlError> {
+        lqr::design(
+            &self.model,
+            &self.step_weights(),
+            speed_mps,
+            self.horizon.step_s,
+            0,
+        )
+    }
+
+    /// σ: the steady state of z̃'s coordinates per unit path curvature.
+    fn steady_state_per_curvature(&self, speed_mps: f64) -> [f64; STATES] {
+        let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
+        [0.0, 0.0, heading, 0.0, steer, steer]
+    }
+}
+
+/// z̃ = [e_y, ė_y, e_ψ, ė_ψ, δ, u₋₁], each about its steady state.
+const STATES: usize = 6;
+
+/// The QP min ½UᵀHU + qᵀU over the commands U of one horizon, condensed at one speed from
+/// z̃_{j+1} = A·z̃_j + B·Δu_j + σ·(κ_j − κ_{j+1}), Δu_j = u_j − u_{j−1}, with cost
+/// Σ_{j=1}^{N−1} z̃_jᵀQz̃_j + z̃_NᵀP_N z̃_N + R·Σ_{j=0}^{N−1} Δu_j²; q is linear in the start state
+/// z̃₀, the previewed curvatures κ₀…κ_N and the previous command u₋₁.
+#[derive(Debug, Clone)]
+pub struct MpcProblem {
+    pub h: DMatrix<f64>,
+    /// ∂q/∂z̃₀, N × 6.
+    pub q_per_state: DMatrix<f64>,
+    /// ∂q/∂κ, N × (N + 1).
+    pub q_per_curvature: DMatrix<f64>,
+    /// ∂q/∂u₋₁, N.
+    pub q_per_previous: DVector<f64>,
+}
+
+impl MpcProblem {
+    /// Condense the horizon: `a` (6 × 6), `b` (6 × 1) of z̃ with input Δu, stage weight `q`,
+    /// rate weight `r`, terminal weight `terminal`, steady state per curvature `sigma`.
+    pub fn condense(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: f64,
+        terminal: &DMatrix<f64>,
+        sigma: &[f64; STATES],
+        steps: usize,
+    ) -> Self {
+        let (n, nn) = (STATES, steps);
+        // Stacked z̃_1 … z̃_N = Φ·z̃₀ + Γ·ΔU + G_κ·κ, built by propagating unit inputs.
+        let mut phi = DMatrix::zeros(n * nn, n);
+        let mut gamma = DMatrix::zeros(n * nn, nn);
+        let mut g_kappa = DMatrix::zeros(n * nn, nn + 1);
+        let mut power = DMatrix::<f64>::identity(n, n);
+        for j in 0..nn {
+            power = a * &power;
+            phi.view_mut((j * n, 0), (n, n)).copy_from(&power);
+        }
+        let sigma = DVector::from_row_slice(sigma);
+        for i in 0..nn {
+            // Δu_i enters z̃_{i+1}; κ_i enters z̃_{i+1} with +σ and κ_{i+1} with −σ.
+            let mut zb = b.column(0).into_owned();
+            let mut zs = sigma.clone();
+            for j in i..nn {
+                gamma.view_mut((j * n, i), (n, 1)).copy_from(&zb);
+                let mut cell = g_kappa.view_mut((j * n, i), (n, 1));
+                cell += &zs;
+                let mut next = g_kappa.view_mut((j * n, i + 1), (n, 1));
+                next -= &zs;
+                zb = a * zb;
+                zs = a * zs;
+            }
+        }
+        // ΔU = D·U − e₀·u₋₁.
+        let mut dmat = DMatrix::<f64>::identity(nn, nn);
+        for i in 1..nn {
+            dmat[(i, i - 1)] = -1.0;
+        }
+        let g_u = &gamma * &dmat;
+        let g_prev = -gamma.column(0).into_owned();
+        // Q̄·G_u, block by block (Q̄ is block diagonal).
+        let mut qbar_g = DMatrix::zeros(n * nn, nn);
+        let mut qbar_phi = DMatrix::zeros(n * nn, n);
+        let mut qbar_gk = DMatrix::zeros(n * nn, nn + 1);
+        let mut qbar_gp = DVector::zeros(n * nn);
+        for j in 0..nn {
+            let w = if j + 1 == nn { terminal } else { q };
+            let rows = j * n;
+            qbar_g
+                .view_mut((rows, 0), (n, nn))
+                .copy_from(&(w * g_u.view((rows, 0), (n, nn))));
+            qbar_phi
+                .view_mut((rows, 0), (n, n))
+                .copy_from(&(w * phi.view((rows, 0), (n, n))));
+            qbar_gk
+                .view_mut((rows, 0), (n, nn + 1))
+                .copy_from(&(w * g_kappa.view((rows, 0), (n, nn + 1))));
+            qbar_gp
+                .rows_mut(rows, n)
+                .copy_from(&(w * g_prev.rows(rows, n)));
+        }
+        let g_ut = g_u.transpose();
+        let h = &g_ut * &qbar_g + dmat.transpose() * &dmat * r;
+        let mut q_per_previous = &g_ut * &qbar_gp;
+        // −R·Dᵀe₀: only the first row of D has e₀ in it.
+        q_per_previous[0] -= r;
+        Self {
+            h: (&h + h.transpose()) / 2.0,
+            q_per_state: &g_ut * &qbar_phi,
+            q_per_curvature: &g_ut * &qbar_gk,
+            q_per_previous,
+        }
+    }
+
+    pub fn steps(&self) -> usize {
+        self.h.nrows()
+    }
+
+    /// q for a start state, the previewed curvatures κ₀…κ_N and the previous command, added
+    /// into `out` with weight `scale` (for blending two grid speeds).
+    fn add_linear_term(
+        &self,
+        z0: &[f64; STATES],
+        kappa: &[f64],
+        u_prev: f64,
+        scale: f64,
+        out: &mut [f64],
+    ) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut v = self.q_per_previous[i] * u_prev;
+            for (j, z) in z0.iter().enumerate() {
+                v += self.q_per_state[(i, j)] * z;
+            }
+            for (j, k) in kappa.iter().enumerate() {
+                v += self.q_per_curvature[(i, j)] * k;
+            }
+            *o += scale * v;
+        }
+    }
+
+    /// q for a start state, the previewed curvatures and the previous command.
+    pub fn linear_term(&self, z0: &[f64; STATES], kappa: &[f64], u_prev: f64) -> Vec<f64> {
+        let mut q = vec![0.0; self.steps()];
+        self.add_linear_term(z0, kappa, u_prev, 1.0, &mut q);
+        q
+    }
+
+    /// The unconstrained optimum of this problem for `q`.
+    pub fn unconstrained(&self, q: &[f64]) -> Option<Vec<f64>> {
+        unconstrained_optimum(&self.h, q)
+    }
+}
+
+/// −H⁻¹q; `None` if H is not positive definite.
+pub fn unconstrained_optimum(h: &DMatrix<f64>, q: &[f64]) -> Option<Vec<f64>> {
+    let u = h.clone().cholesky()?.solve(&DVector::from_column_slice(q));
+    Some(u.iter().map(|x| -x).collect())
+}
+
+/// A QP of the horizon's shape: the solver kept between steps, its data overwritten in place.
+pub struct MpcQp {
+    solver: DefaultSolver<f64>,
+    steps: usize,
+    /// H's upper triangle, column by column (the order of P's CSC values).
+    p_values: Vec<f64>,
+    q: Vec<f64>,
+    b: Vec<f64>,
+    /// Steer bound and the rate bounds per move (the first over one control period).
+    max_steer_rad: f64,
+    max_move_rad: Vec<f64>,
+}
+
+impl MpcQp {
+    /// Set up the QP with a first H and q; the constraint matrix never changes.
+    pub fn new(
+        h: &DMatrix<f64>,
+        q: &[f64],
+        limits: &SteerLimits,
+        step_s: f64,
+        max_iterations: u32,
+    ) -> Result<Self, ControlError> {
+        let steps = h.nrows();
+        let mut colptr = vec![0];
+        let mut rowval = Vec::new();
+        for j in 0..steps {
+            rowval.extend(0..=j);
+            colptr.push(rowval.len());
+        }
+        let p_values = upper_triangle(h);
+        let p = CscMatrix::new(steps, steps, colptr, rowval, p_values.clone());
+        // Rows: u ≤ δ_max, −u ≤ δ_max, u_j − u_{j−1} ≤ Δ_j, −(u_j − u_{j−1}) ≤ Δ_j.
+        let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+        for j in 0..steps {
+            for (block, sign) in [(0, 1.0), (1, -1.0)] {
+                rows.push(block * steps + j);
+                cols.push(j);
+                vals.push(sign);
+            }
+            for (block, sign) in [(2, 1.0), (3, -1.0)] {
+                rows.push(block * steps + j);
+                cols.push(j);
+                vals.push(sign);
+                if j > 0 {
+                    rows.push(block * steps + j);
+                    cols.push(j - 1);
+                    vals.push(-sign);
+                }
+            }
+        }
+        let a = CscMatrix::new_from_triplets(4 * steps, steps, rows, cols, vals);
+        let max_move_rad: Vec<f64> = (0..steps)
+            .map(|j| {
+                let dt = if j == 0 { CONTROL_PERIOD_S } else { step_s };
+                limits.max_steer_rate_radps * dt
+            })
+            .collect();
+        let mut qp_b = vec![limits.max_steer_rad; 2 * steps];
+        qp_b.extend(&max_move_rad);
+        qp_b.extend(&max_move_rad);
+        let settings: DefaultSettings<f64> = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .max_iter(max_iterations)
+            .build()
+            .map_err(|e| invalid("max_iterations", format!("QP solver settings: {e}")))?;
+        let solver = DefaultSolver::new(&p, q, &a, &qp_b, &[NonnegativeConeT(4 * steps)], settings)
+            .map_err(|e| invalid("horizon", format!("QP solver set-up: {e}")))?;
+        Ok(Self {
+            solver,
+            steps,
+            p_values,
+            q: q.to_vec(),
+            b: qp_b,
+            max_steer_rad: limits.max_steer_rad,
+            max_move_rad,
+        })
+    }
+
+    /// Solve for the commands U with H, q and the previous command u₋₁; the status when the
+    /// solver does not report a solution.
+    pub fn solve(
+        &mut self,
+        h: &DMatrix<f64>,
+        q: &[f64],
+        u_prev: f64,
+    ) -> Result<&[f64], SolverStatus> {
+        let n = self.steps;
+        let mut k = 0;
+        for j in 0..n {
+            for i in 0..=j {
+                self.p_values[k] = h[(i, j)];
+                k += 1;
+            }
+        }
+        self.q.copy_from_slice(q);
+        self.b[2 * n] = self.max_move_rad[0] + u_prev;
+        self.b[3 * n] = self.max_move_rad[0] - u_prev;
+        let updated = self
+            .solver
+            .update_P(&self.p_values)
+            .and_then(|()| self.solver.update_q(&self.q))
+            .and_then(|()| self.solver.update_b(&self.b));
+        if updated.is_err() {
+            return Err(SolverStatus::Unsolved);
+        }
+        self.solver.solve();
+        match self.solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(&self.solver.solution.x),
+            s => Err(s),
+        }
+    }
+
+    /// The bounds the solution must satisfy: |u| ≤ δ_max and the moves per step.
+    pub fn bounds(&self) -> (f64, &[f64]) {
+        (self.max_steer_rad, &self.max_move_rad)
+    }
+}
+
+fn upper_triangle(h: &DMatrix<f64>) -> Vec<f64> {
+    let n = h.nrows();
+    (0..n)
+        .flat_map(|j| (0..=j).map(move |i| h[(i, j)]))
+        .collect()
+}
+
+/// A solver status as written in events.
+fn status_name(s: SolverStatus) -> &'static str {
+    match s {
+        SolverStatus::Unsolved => "unsolved (data update refused)",
+        SolverStatus::Solved => "solved",
+        SolverStatus::PrimalInfeasible => "primal infeasible",
+        SolverStatus::DualInfeasible => "dual infeasible",
+        SolverStatus::AlmostSolved => "almost solved",
+        SolverStatus::AlmostPrimalInfeasible => "almost primal infeasible",
+        SolverStatus::AlmostDualInfeasible => "almost dual infeasible",
+        SolverStatus::MaxIterations => "iteration limit",
+        SolverStatus::MaxTime => "time limit",
+        SolverStatus::NumericalError => "numerical error",
+        SolverStatus::InsufficientProgress => "insufficient progress",
+        SolverStatus::CallbackTerminated => "terminated by callback",
+    }
+}
+
+/// One grid speed's data: the control-period model for the delay prediction and the QP.
+struct GridPoint {
+    tick_a: DMatrix<f64>,
+    tick_b: DMatrix<f64>,
+    problem: MpcProblem,
+}
+
+/// The MPC controller.
+pub struct Mpc {
+    cfg: MpcConfig,
+    speeds_mps: Vec<f64>,
+    grid: Vec<GridPoint>,
+    qp: MpcQp,
+    /// u_{k−1}, …, u_{k−d−1}: the controller's own outputs, newest first (d + 1 of them: the
+    /// delay prediction needs the command acting before the oldest in flight).
+    history_rad: Vec<f64>,
+    /// Per-step work: H and q blended between grid speeds, the previewed curvatures.
+    h: DMatrix<f64>,
+    q: Vec<f64>,
+    kappa: Vec<f64>,
+    core: Core,
+}
+
+impl Mpc {
+    pub fn new(cfg: MpcConfig, geom: &ControlGeometry) -> Result<Self, ControlError> {
+        cfg.validate()?;
+        lqr::check_wheelbase(&cfg.model, geom)?;
+        let speeds_mps = cfg.schedule.speeds();
+        let grid = speeds_mps
+            .iter()
+            .map(|&v| {
+                let tick = lqr::design(&cfg.model, &cfg.weights, v, CONTROL_PERIOD_S, 0)?;
+                Ok(GridPoint {
+                    tick_a: tick.a,
+                    tick_b: tick.b,
+                    problem: cfg.problem(v)?,
+                })
+            })
+            .collect::<Result<Vec<_>, ControlError>>()?;
+        let first = grid
+            .first()
+            .ok_or_else(|| invalid("schedule", "no design speeds"))?;
+        let steps = cfg.horizon.steps;
+        let qp = MpcQp::new(
+            &first.problem.h,
+            &vec![0.0; steps],
+            &cfg.limits,
+            cfg.horizon.step_s,
+            cfg.max_iterations,
+        )?;
+        let delay = cfg.model.delay_steps();
+        debug_assert!(delay <= MAX_DELAY_STEPS);
+        Ok(Self {
+            speeds_mps,
+            h: first.problem.h.clone(),
+            grid,
+            qp,
+            history_rad: vec![f64::NAN; delay + 1],
+            q: vec![0.0; steps],
+            kappa: vec![0.0; steps + 1],
+            core: Core::new(cfg.limits),
+            cfg,
+        })
+    }
+
+    /// Grid neighbours and the blend weight of the upper one, clamped outside the grid.
+    fn bracket(&self, speed_mps: f64) -> (usize, usize, f64) {
+        let sp = &self.speeds_mps;
+        let i = sp.partition_point(|&s| s <= speed_mps);
+        if i == 0 {
+            (0, 0, 0.0)
+        } else if i >= sp.len() {
+            (sp.len() - 1, sp.len() - 1, 0.0)
+        } else {
+            (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
+        }
+    }
+}
+
+impl LateralController for Mpc {
+    fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
+        let pr = self.core.locate(obs, obs.body_heading_rad)?;
+        let v = obs.speed_mps.abs();
+        let design_v = v.max(self.cfg.schedule.min_speed_mps);
+        let (lo, hi, t) = self.bracket(v);
+        if self.history_rad[0].is_nan() {
+            self.history_rad.fill(obs.steer_measured_rad);
+        }
+        let kappa_at = |ahead_s: f64| {
+            let s = (pr.s_m + v * ahead_s).min(obs.road.length_m());
+            obs.road.eval_plan(s).curvature_1pm
+        };
+        let sigma = self.cfg.steady_state_per_curvature(design_v);
+        // z̃ now, about the steady state of the curvature here.
+        let kappa_now = kappa_at(0.0);
+        let e = lqr::error_state(
+            obs,
+            &pr,
+            kappa_now,
+            sigma[2] * kappa_now,
+            sigma[4] * kappa_now,
+        );
+        let mut z = [
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            e[4],
+            self.history_rad[self.history_rad.len() - 1] - sigma[5] * kappa_now,
+        ];
+        // Over the delay, with the commands in flight (oldest first).
+        let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
+        let mut kappa_prev = kappa_now;
+        let delay = self.history_rad.len() - 1;
+        for i in 0..delay {
+            let du = self.history_rad[delay - 1 - i] - self.history_rad[delay - i];
+            let kappa_next = kappa_at((i + 1) as f64 * CONTROL_PERIOD_S);
+            let mut next = [0.0; STATES];
+            for (r, n) in next.iter_mut().enumerate() {
+                let row = |g: &GridPoint| {
+                    (0..STATES).map(|c| g.tick_a[(r, c)] * z[c]).sum::<f64>()
+                        + g.tick_b[(r, 0)] * du
+                };
+                *n = (1.0 - t) * row(g_lo) + t * row(g_hi) + sigma[r] * (kappa_prev - kappa_next);
+            }
+            z = next;
+            kappa_prev = kappa_next;
+        }
+        // The horizon's curvatures, from the end of the delay.
+        let delay_s = delay as f64 * CONTROL_PERIOD_S;
+        for (j, k) in self.kappa.iter_mut().enumerate() {
+            *k = kappa_at(delay_s + j as f64 * self.cfg.horizon.step_s);
+        }
+        let u_prev = self.history_rad[0];
+        self.q.fill(0.0);
+        g_lo.problem
+            .add_linear_term(&z, &self.kappa, u_prev, 1.0 - t, &mut self.q);
+        g_hi.problem
+            .add_linear_term(&z, &self.kappa, u_prev, t, &mut self.q);
+        for ((h, a), b) in self.h.iter_mut().zip(&g_lo.problem.h).zip(&g_hi.problem.h) {
+            *h = (1.0 - t) * a + t * b;
+        }
+        let (demand, failure) = match self.qp.solve(&self.h, &self.q, u_prev) {
+            Ok(u) => (u[0], None),
+            Err(status) => {
+                let fallback = unconstrained_optimum(&self.h, &self.q).map_or(u_prev, |u| u[0]);
+                (fallback, Some(status_name(status)))
+            }
+        };
+        let it = &mut self.core.internals;
+        it.curvature_cmd_1pm = Some(self.kappa[0]);
+        it.lookahead_m =
+            Some(v * (delay_s + self.cfg.horizon.steps as f64 * self.cfg.horizon.step_s));
+        it.solver_failure = failure;
+        Ok(self.core.finish_into(demand, obs, &mut self.history_rad))
+    }
+
+    fn internals(&self) -> &ControllerInternals {
+        &self.core.internals
+    }
+
+    fn name(&self) -> &str {
+        "mpc"
+    }
+}

@@ -1,0 +1,272 @@
+//! Linear MPC: the condensed QP against Riccati solutions, its constraints, solver failures as
+//! events, config errors, closed loop on the rapier plant.
+
+use nalgebra::{DMatrix, DVector};
+use truckbench::control::{
+    ControllerConfig, MpcConfig, MpcProblem, MpcQp, SingleTrackModel, lqr_gain,
+    unconstrained_optimum,
+};
+use truckbench::sim::EventKind;
+use truckbench::vehicle::VehicleParams;
+
+fn model(vehicle: &str) -> SingleTrackModel {
+    let path = format!("{}/vehicles/{vehicle}.json", env!("CARGO_MANIFEST_DIR"));
+    SingleTrackModel::from_vehicle(&VehicleParams::from_file(path.as_ref()).unwrap()).unwrap()
+}
+
+fn config(vehicle: &str) -> MpcConfig {
+    serde_json::from_value(serde_json::json!({ "model": model(vehicle) })).unwrap()
+}
+
+/// Backward Riccati recursion of the finite-horizon LQ problem: the gains K_0 … K_{N−1}.
+fn finite_horizon_gains(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: f64,
+    terminal: &DMatrix<f64>,
+    steps: usize,
+) -> Vec<DVector<f64>> {
+    let mut p = terminal.clone();
+    let mut gains = vec![DVector::zeros(a.nrows()); steps];
+    for j in (0..steps).rev() {
+        let k = lqr_gain(a, b, &p, r);
+        p = q + a.transpose() * &p * (a - b * k.transpose());
+        gains[j] = k;
+    }
+    gains
+}
+
+/// A small start error on a straight: no constraint binds.
+const SMALL_START: [f64; 6] = [0.05, 0.01, 0.002, 0.0, 0.001, 0.0];
+
+fn solve_qp(problem: &MpcProblem, cfg: &MpcConfig, q: &[f64], u_prev: f64) -> Vec<f64> {
+    let mut qp = MpcQp::new(&problem.h, q, &cfg.limits, cfg.horizon.step_s, 50).unwrap();
+    qp.solve(&problem.h, q, u_prev).unwrap().to_vec()
+}
+
+#[test]
+fn unconstrained_mpc_equals_the_finite_horizon_lq_solution() {
+    let cfg = config("tractor_semitrailer");
+    let v = 25.0;
+    let d = cfg.prediction_design(v).unwrap();
+    let steps = 30;
+    // A terminal weight that is not the Riccati solution, so every gain of the horizon differs.
+    let terminal = d.q.clone() * 3.0;
+    let (steer, heading) = (0.0, 0.0);
+    let sigma = [0.0, 0.0, heading, 0.0, steer, steer];
+    let problem = MpcProblem::condense(&d.a, &d.b, &d.q, d.r, &terminal, &sigma, steps);
+    let q = problem.linear_term(&SMALL_START, &vec![0.0; steps + 1], 0.0);
+    let u = solve_qp(&problem, &cfg, &q, 0.0);
+    let gains = finite_horizon_gains(&d.a, &d.b, &d.q, d.r, &terminal, steps);
+    // The LQ policy's commands along its own trajectory.
+    let mut z = DVector::from_row_slice(&SMALL_START);
+    let mut worst: f64 = 0.0;
+    let mut u_prev = 0.0;
+    for j in 0..steps {
+        let du = -(gains[j].dot(&z));
+        let u_lq = u_prev + du;
+        worst = worst.max((u[j] - u_lq).abs());
+        z = &d.a * &z + &d.b * du;
+        u_prev = u_lq;
+    }
+    let scale = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    println!(
+        "QP vs LQ recursion over {steps} steps: worst difference {worst:.2e} rad (|u| ≤ {scale:.2e})"
+    );
+    assert!(scale > 1e-4, "the start error must move the steer");
+    assert!(worst <= 1e-6 * scale.max(1e-3), "{worst}");
+    // The exact unconstrained optimum agrees too (the constraints are inactive).
+    let exact = unconstrained_optimum(&problem.h, &q).unwrap();
+    let gap = exact
+        .iter()
+        .zip(&u)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap <= 1e-6 * scale.max(1e-3), "{gap}");
+}
+
+#[test]
+fn unconstrained_mpc_with_the_riccati_terminal_weight_is_the_lqr_of_its_model() {
+    let cfg = config("tractor_4x2");
+    for v in [15.0, 25.0] {
+        let problem = cfg.problem(v).unwrap();
+        let d = cfg.prediction_design(v).unwrap();
+        let q = problem.linear_term(&SMALL_START, &vec![0.0; cfg.horizon.steps + 1], 0.0);
+        let u = solve_qp(&problem, &cfg, &q, 0.0);
+        let lqr = -(d.k.dot(&DVector::from_row_slice(&SMALL_START)));
+        println!("v = {v} m/s: first MPC move {:.6e}, LQR {lqr:.6e}", u[0]);
+        assert!((u[0] - lqr).abs() <= 1e-6 * lqr.abs(), "{} vs {lqr}", u[0]);
+    }
+}
+
+#[test]
+fn the_qp_holds_the_steer_rate_and_angle_bounds_when_they_bind() {
+    let cfg = config("tractor_semitrailer");
+    let problem = cfg.problem(25.0).unwrap();
+    let start = [2.0, 0.5, 0.05, 0.0, 0.0, 0.0];
+    let kappa = vec![0.0; cfg.horizon.steps + 1];
+    let q = problem.linear_term(&start, &kappa, 0.0);
+    let free = unconstrained_optimum(&problem.h, &q).unwrap();
+    let mut qp = MpcQp::new(&problem.h, &q, &cfg.limits, cfg.horizon.step_s, 50).unwrap();
+    let u = qp.solve(&problem.h, &q, 0.0).unwrap().to_vec();
+    let (max_steer, moves) = qp.bounds();
+    let moves = moves.to_vec();
+    assert!(
+        free[0].abs() > moves[0] * 1.5,
+        "the start error must ask for more than the rate bound: {} vs {}",
+        free[0],
+        moves[0]
+    );
+    let mut prev = 0.0;
+    for (j, (x, m)) in u.iter().zip(&moves).enumerate() {
+        assert!(x.abs() <= max_steer + 1e-7, "u_{j} = {x}");
+        assert!((x - prev).abs() <= m + 1e-7, "move {j}: {} > {m}", x - prev);
+        prev = *x;
+    }
+    // The first move is at its bound, in the direction the unconstrained optimum wants.
+    assert!(
+        (u[0] - moves[0] * free[0].signum()).abs() < 1e-6,
+        "{}",
+        u[0]
+    );
+}
+
+fn rapier_run(controller: serde_json::Value, offset_m: f64) -> truckbench::sim::RunOutput {
+    let v = serde_json::json!({
+        "name": "mpc_half_circle",
+        "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
+        "vehicle": "vehicles/tractor_4x2.json",
+        "controller": controller,
+        "speed": { "type": "constant", "kmh": 60 },
+        "initial_offset_m": offset_m,
+        "duration_s": 15.0
+    });
+    let scn: truckbench::sim::Scenario = serde_json::from_value(v).unwrap();
+    truckbench::sim::run(
+        &truckbench::sim::Prepared::new(&scn).unwrap(),
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap()
+}
+
+/// A 0.5 m start offset (the body's edge 0.1 m inside the lane line) into a R 200 m curve: the MPC's own commands never ask for more than the
+/// steer-rate bound (the shared saturation after it never acts), and it holds the lane.
+#[test]
+fn mpc_holds_the_lane_within_its_rate_bound_on_the_rapier_plant() {
+    let out = rapier_run(
+        serde_json::json!({ "type": "mpc", "model": model("tractor_4x2") }),
+        0.5,
+    );
+    let s = &out.trace.samples;
+    let worst_late = s
+        .iter()
+        .filter(|s| s.time_s > 8.0)
+        .map(|s| s.cte_steer_axle_m.abs())
+        .fold(0.0, f64::max);
+    let clipped = s.iter().filter(|s| s.controller.rate_saturated).count();
+    let failed = s
+        .iter()
+        .filter(|s| s.controller.solver_failure.is_some())
+        .count();
+    println!(
+        "MPC, tractor, R 200 m at 60 km/h from 0.5 m: max |SA CTE| after 8 s {worst_late:.3} m, rate-clipped steps {clipped}, solver failures {failed}"
+    );
+    assert!(out.failures.is_empty(), "{:?}", out.failures);
+    assert_eq!(
+        clipped, 0,
+        "the QP's rate constraint must hold before the saturation"
+    );
+    assert_eq!(failed, 0);
+    assert!(worst_late < 0.1, "{worst_late} m");
+}
+
+#[test]
+fn solver_failures_are_events_and_counted_not_panics() {
+    // One interior-point iteration cannot solve the QP: every step falls back.
+    let out = rapier_run(
+        serde_json::json!({ "type": "mpc", "model": model("tractor_4x2"), "max_iterations": 1 }),
+        0.2,
+    );
+    let failures: Vec<_> = out
+        .trace
+        .events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::SolverFailure { status } => Some(status.clone()),
+            _ => None,
+        })
+        .collect();
+    let steps = out
+        .trace
+        .samples
+        .iter()
+        .filter(|s| s.controller.solver_failure.is_some())
+        .count();
+    println!(
+        "max_iterations 1: {} failure events ({failures:?}), {steps} failed steps",
+        failures.len()
+    );
+    assert!(!failures.is_empty());
+    assert!(
+        failures.iter().all(|s| s == "iteration limit"),
+        "{failures:?}"
+    );
+    // One event per streak, not one per step.
+    assert!(
+        failures.len() < steps,
+        "{} events for {steps} steps",
+        failures.len()
+    );
+}
+
+#[test]
+fn bad_mpc_fields_are_errors_naming_the_field() {
+    let base = serde_json::json!({ "type": "mpc", "model": model("tractor_4x2") });
+    for (key, value, field) in [
+        ("horizon", serde_json::json!({"steps": 0}), "horizon.steps"),
+        (
+            "horizon",
+            serde_json::json!({"steps": 10_000}),
+            "horizon.steps",
+        ),
+        (
+            "horizon",
+            serde_json::json!({"step_s": 0.015}),
+            "horizon.step_s",
+        ),
+        (
+            "horizon",
+            serde_json::json!({"step_s": -0.01}),
+            "horizon.step_s",
+        ),
+        ("max_iterations", serde_json::json!(0), "max_iterations"),
+        (
+            "weights",
+            serde_json::json!({"steer_rate_s2_per_rad2": 0.0}),
+            "weights.steer_rate_s2_per_rad2",
+        ),
+        (
+            "limits",
+            serde_json::json!({"max_steer_rad": -1.0}),
+            "limits.max_steer_rad",
+        ),
+    ] {
+        let mut v = base.clone();
+        v[key] = value;
+        let err = ControllerConfig::from_json(&v.to_string())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field), "{field}: {err}");
+    }
+    let missing = ControllerConfig::from_json(r#"{"type": "mpc"}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("model"), "{missing}");
+    let mut unknown = base.clone();
+    unknown["horizon"] = serde_json::json!({"length": 3});
+    let err = ControllerConfig::from_json(&unknown.to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("length"), "{err}");
+}
