@@ -252,7 +252,8 @@ fn shipped_lqr_models_are_the_vehicle_files_models() {
             .trim_start_matches("vehicles/")
             .trim_end_matches(".json");
         for c in scn["sweep"]["values"].as_array().into_iter().flatten() {
-            if c["type"] == "lqr" {
+            // Entries without a model get the vehicle file's at suite load.
+            if c["type"] == "lqr" && !c["model"].is_null() {
                 let shipped: SingleTrackModel = serde_json::from_value(c["model"].clone()).unwrap();
                 assert_eq!(shipped, model(name), "{}: {vehicle}", scn["name"]);
                 seen += 1;
