@@ -201,6 +201,17 @@ impl Default for LqrWeights {
 }
 
 impl LqrWeights {
+    /// The weights on [e_y, ė_y, e_ψ, ė_ψ, δ].
+    pub(super) fn state_weights(&self) -> [f64; 5] {
+        [
+            self.lateral_per_m2,
+            self.lateral_rate_s2_per_m2,
+            self.heading_per_rad2,
+            self.heading_rate_s2_per_rad2,
+            self.steer_per_rad2,
+        ]
+    }
+
     pub(super) fn validate(&self) -> Result<(), ControlError> {
         non_negative("weights.lateral_per_m2", self.lateral_per_m2)?;
         non_negative(
@@ -372,37 +383,42 @@ pub(super) fn design(
     d: usize,
 ) -> Result<LqrDesign, ControlError> {
     let (ac, bc) = model.continuous(speed_mps);
-    let (ad, bd) = zoh(&ac, &bc, dt_s);
+    let q = DMatrix::from_diagonal(&DVector::from_row_slice(&w.state_weights()));
+    design_of(&ac, &bc, &q, w.steer_rate_s2_per_rad2, speed_mps, dt_s, d)
+}
+
+/// The augmented design of any continuous model ẋ = A·x + B·u whose last state is the road-wheel
+/// angle: x weighted by `q_x`, the steer rate by `rate_weight` per (δ̇·dt)².
+pub(super) fn design_of(
+    ac: &DMatrix<f64>,
+    bc: &DMatrix<f64>,
+    q_x: &DMatrix<f64>,
+    rate_weight: f64,
+    speed_mps: f64,
+    dt_s: f64,
+    d: usize,
+) -> Result<LqrDesign, ControlError> {
+    let (ad, bd) = zoh(ac, bc, dt_s);
+    let nx = ad.nrows();
     let nh = d.max(1);
-    let n = 5 + nh;
+    let n = nx + nh;
     let mut a = DMatrix::zeros(n, n);
     let mut b = DMatrix::zeros(n, 1);
-    a.view_mut((0, 0), (5, 5)).copy_from(&ad);
+    a.view_mut((0, 0), (nx, nx)).copy_from(&ad);
     // The command acting now is u_{k−d}; with no delay it is u_{k−1} + Δu_k.
-    let acting = 5 + d.max(1) - 1;
-    a.view_mut((0, acting), (5, 1)).copy_from(&bd);
+    let acting = nx + d.max(1) - 1;
+    a.view_mut((0, acting), (nx, 1)).copy_from(&bd);
     if d == 0 {
-        b.view_mut((0, 0), (5, 1)).copy_from(&bd);
+        b.view_mut((0, 0), (nx, 1)).copy_from(&bd);
     }
-    a[(5, 5)] = 1.0;
-    b[(5, 0)] = 1.0;
+    a[(nx, nx)] = 1.0;
+    b[(nx, 0)] = 1.0;
     for j in 1..nh {
-        a[(5 + j, 5 + j - 1)] = 1.0;
+        a[(nx + j, nx + j - 1)] = 1.0;
     }
     let mut q = DMatrix::zeros(n, n);
-    for (i, v) in [
-        w.lateral_per_m2,
-        w.lateral_rate_s2_per_m2,
-        w.heading_per_rad2,
-        w.heading_rate_s2_per_rad2,
-        w.steer_per_rad2,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        q[(i, i)] = v;
-    }
-    let r = w.steer_rate_s2_per_rad2 / (dt_s * dt_s);
+    q.view_mut((0, 0), (nx, nx)).copy_from(q_x);
+    let r = rate_weight / (dt_s * dt_s);
     let p = solve_dare(&a, &b, &q, r).ok_or_else(|| {
         invalid(
             "weights",

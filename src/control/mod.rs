@@ -3,6 +3,7 @@
 //! with [`Road::project`] in a window around its previous station, and returns a road-wheel
 //! steer command that has passed the shared saturations (docs/design/controller.md §9).
 
+mod articulated;
 mod baselines;
 mod classify;
 mod clothoid;
@@ -24,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::road::Road;
 
+pub use articulated::TrailerModel;
 pub use baselines::{
     AdaptivePurePursuitConfig, PurePursuit, PurePursuitConfig, Stanley, StanleyConfig,
 };
@@ -51,7 +53,9 @@ pub use lqr::{
     lqr_gain, solve_dare, zoh,
 };
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
-pub use mpc::{Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, unconstrained_optimum};
+pub use mpc::{
+    Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, TrailerWeights, unconstrained_optimum,
+};
 
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
 pub const CONTROL_PERIOD_S: f64 = 0.01;

@@ -35,12 +35,14 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::articulated::{self, TrailerModel};
 use super::baselines::Core;
 use super::lqr::{self, LqrDesign, LqrWeights, MAX_DELAY_STEPS, SingleTrackModel, SpeedSchedule};
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
-    Observation, SteerLimits, TrackingPoint, invalid,
+    Observation, SteerLimits, TrackingPoint, invalid, non_negative,
 };
+use crate::road::Projection;
 
 /// The prediction horizon.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -113,6 +115,51 @@ pub struct MpcConfig {
     pub max_iterations: u32,
     #[serde(default)]
     pub limits: SteerLimits,
+    /// Predict with the articulated tractor-semitrailer model (`trailer`) instead of the
+    /// tractor's single-track model. Default false.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub articulated: bool,
+    /// The trailer of the articulated model (numbers from `TrailerModel::from_vehicle`); a
+    /// suite scenario with `articulated` may leave it out: the suite loader fills in its
+    /// vehicle file's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trailer: Option<TrailerModel>,
+    /// Extra stage weights of the articulated model.
+    #[serde(default, skip_serializing_if = "TrailerWeights::is_default")]
+    pub trailer_weights: TrailerWeights,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+/// Stage weights on the trailer, per control period like [`LqrWeights`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrailerWeights {
+    /// On the trailer axle's lateral error e_y − (c₁ + e₂)·e_ψ + e₂·Γ (about its steady
+    /// offtracking, measured from the path at the tractor's station, so it misreads a path whose
+    /// curvature changes under the combination), 1/m²; 0.3 [ENG]: on the semitrailer's
+    /// lane changes 1.0 leaves ISO 3888-1's lane (−0.06 m) and 0 gives the FHWA lane change
+    /// 0.02 m less margin.
+    pub trailer_lateral_per_m2: f64,
+    /// On Γ̇², s²/rad²; 1 [ENG] (0 … 3 changed the lane-change margins by ≤ 0.002 m).
+    pub articulation_rate_s2_per_rad2: f64,
+}
+
+impl Default for TrailerWeights {
+    fn default() -> Self {
+        Self {
+            trailer_lateral_per_m2: 0.3,
+            articulation_rate_s2_per_rad2: 1.0,
+        }
+    }
+}
+
+impl TrailerWeights {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 fn default_max_iterations() -> u32 {
@@ -131,6 +178,24 @@ impl MpcConfig {
                 format!("{} is not in 1 … 1000", self.max_iterations),
             ));
         }
+        match (&self.trailer, self.articulated) {
+            (Some(t), _) => t.validate()?,
+            (None, true) => {
+                return Err(invalid(
+                    "trailer",
+                    "`articulated` needs the trailer's model (a suite fills it in from a vehicle file with a trailer)",
+                ));
+            }
+            (None, false) => {}
+        }
+        non_negative(
+            "trailer_weights.trailer_lateral_per_m2",
+            self.trailer_weights.trailer_lateral_per_m2,
+        )?;
+        non_negative(
+            "trailer_weights.articulation_rate_s2_per_rad2",
+            self.trailer_weights.articulation_rate_s2_per_rad2,
+        )?;
         self.limits.validate("limits")
     }
 
@@ -141,19 +206,49 @@ impl MpcConfig {
         }
     }
 
-    /// The weights of one prediction step: the stage weights are per control period, so a step
-    /// of k periods weighs k times as much (the cost approximates the same integral).
-    fn step_weights(&self) -> LqrWeights {
-        let k = self.horizon.step_s / CONTROL_PERIOD_S;
-        let w = self.weights;
-        LqrWeights {
-            lateral_per_m2: w.lateral_per_m2 * k,
-            lateral_rate_s2_per_m2: w.lateral_rate_s2_per_m2 * k,
-            heading_per_rad2: w.heading_per_rad2 * k,
-            heading_rate_s2_per_rad2: w.heading_rate_s2_per_rad2 * k,
-            steer_per_rad2: w.steer_per_rad2 * k,
-            steer_rate_s2_per_rad2: w.steer_rate_s2_per_rad2 * k,
-        }
+    /// The trailer model when the prediction is articulated.
+    fn articulated_trailer(&self) -> Option<&TrailerModel> {
+        self.trailer.as_ref().filter(|_| self.articulated)
+    }
+
+    /// States of the prediction model with the previous command: 6, or 8 articulated.
+    pub fn states(&self) -> usize {
+        if self.articulated { 8 } else { 6 }
+    }
+
+    /// The continuous model and its stage weights per control period times `scale`.
+    fn continuous(
+        &self,
+        speed_mps: f64,
+        scale: f64,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), ControlError> {
+        let w = self.weights.state_weights().map(|x| x * scale);
+        let Some(tr) = self.articulated_trailer() else {
+            let (a, b) = self.model.continuous(speed_mps);
+            return Ok((a, b, DMatrix::from_diagonal(&DVector::from_row_slice(&w))));
+        };
+        let (a, b) = articulated::continuous(&self.model, tr, speed_mps).ok_or_else(|| {
+            invalid(
+                "trailer",
+                format!("singular articulated model at {speed_mps} m/s"),
+            )
+        })?;
+        let tw = &self.trailer_weights;
+        // [e_y, ė_y, e_ψ, ė_ψ, Γ, Γ̇, δ].
+        let mut q = DMatrix::from_diagonal(&DVector::from_row_slice(&[
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            0.0,
+            tw.articulation_rate_s2_per_rad2 * scale,
+            w[4],
+        ]));
+        let e2 = tr.axle_behind_hitch_m;
+        let h =
+            DVector::from_row_slice(&[1.0, 0.0, -(tr.hitch_behind_cg_m + e2), 0.0, e2, 0.0, 0.0]);
+        q += &h * h.transpose() * (tw.trailer_lateral_per_m2 * scale);
+        Ok((a, b, q))
     }
 
     /// The condensed QP at one speed, with the Riccati solution of the prediction model as the
@@ -166,33 +261,51 @@ impl MpcConfig {
             &d.q,
             d.r,
             &d.p,
-            &self.steady_state_per_curvature(speed_mps),
+            &self.steady_state_per_curvature(speed_mps)?,
             self.horizon.steps,
         ))
     }
 
     /// The prediction model z̃_{k+1} = A·z̃_k + B·Δu_k at one speed (no delay chain: the delay is
     /// predicted over before the horizon), sampled at `horizon.step_s`, with its Riccati
-    /// solution and gain: the infinite-horizon LQR the unconstrained MPC equals.
+    /// solution and gain: the infinite-horizon LQR the unconstrained MPC equals. The stage
+    /// weights are per control period, so a step of k periods weighs k times as much (the cost
+    /// approximates the same integral).
     pub fn prediction_design(&self, speed_mps: f64) -> Result<LqrDesign, ControlError> {
-        lqr::design(
-            &self.model,
-            &self.step_weights(),
+        self.design_at(speed_mps, self.horizon.step_s)
+    }
+
+    fn design_at(&self, speed_mps: f64, dt_s: f64) -> Result<LqrDesign, ControlError> {
+        let k = dt_s / CONTROL_PERIOD_S;
+        let (a, b, q) = self.continuous(speed_mps, k)?;
+        lqr::design_of(
+            &a,
+            &b,
+            &q,
+            self.weights.steer_rate_s2_per_rad2 * k,
             speed_mps,
-            self.horizon.step_s,
+            dt_s,
             0,
         )
     }
 
-    /// σ: the steady state of z̃'s coordinates per unit path curvature.
-    fn steady_state_per_curvature(&self, speed_mps: f64) -> [f64; STATES] {
-        let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
-        [0.0, 0.0, heading, 0.0, steer, steer]
+    /// σ: the steady state of z̃'s coordinates per unit path curvature. Single-track: the LQR's
+    /// (the steer from the whole vehicle's understeer gradient); articulated: the model's own.
+    pub fn steady_state_per_curvature(&self, speed_mps: f64) -> Result<Vec<f64>, ControlError> {
+        let Some(tr) = self.articulated_trailer() else {
+            let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
+            return Ok(vec![0.0, 0.0, heading, 0.0, steer, steer]);
+        };
+        let (heading, gamma, steer) = articulated::steady_state(&self.model, tr, speed_mps, 1.0)
+            .ok_or_else(|| {
+                invalid(
+                    "trailer",
+                    format!("no articulated steady state at {speed_mps} m/s"),
+                )
+            })?;
+        Ok(vec![0.0, 0.0, heading, 0.0, gamma, 0.0, steer, steer])
     }
 }
-
-/// z̃ = [e_y, ė_y, e_ψ, ė_ψ, δ, u₋₁], each about its steady state.
-const STATES: usize = 6;
 
 /// The QP min ½UᵀHU + qᵀU over the commands U of one horizon, condensed at one speed from
 /// z̃_{j+1} = A·z̃_j + B·Δu_j + σ·(κ_j − κ_{j+1}), Δu_j = u_j − u_{j−1}, with cost
@@ -210,7 +323,7 @@ pub struct MpcProblem {
 }
 
 impl MpcProblem {
-    /// Condense the horizon: `a` (6 × 6), `b` (6 × 1) of z̃ with input Δu, stage weight `q`,
+    /// Condense the horizon: `a` (n × n), `b` (n × 1) of z̃ with input Δu, stage weight `q`,
     /// rate weight `r`, terminal weight `terminal`, steady state per curvature `sigma`.
     pub fn condense(
         a: &DMatrix<f64>,
@@ -218,10 +331,10 @@ impl MpcProblem {
         q: &DMatrix<f64>,
         r: f64,
         terminal: &DMatrix<f64>,
-        sigma: &[f64; STATES],
+        sigma: &[f64],
         steps: usize,
     ) -> Self {
-        let (n, nn) = (STATES, steps);
+        let (n, nn) = (a.nrows(), steps);
         // Stacked z̃_1 … z̃_N = Φ·z̃₀ + Γ·ΔU + G_κ·κ, built by propagating unit inputs.
         let mut phi = DMatrix::zeros(n * nn, n);
         let mut gamma = DMatrix::zeros(n * nn, nn);
@@ -293,14 +406,7 @@ impl MpcProblem {
 
     /// q for a start state, the previewed curvatures κ₀…κ_N and the previous command, added
     /// into `out` with weight `scale` (for blending two grid speeds).
-    fn add_linear_term(
-        &self,
-        z0: &[f64; STATES],
-        kappa: &[f64],
-        u_prev: f64,
-        scale: f64,
-        out: &mut [f64],
-    ) {
+    fn add_linear_term(&self, z0: &[f64], kappa: &[f64], u_prev: f64, scale: f64, out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {
             let mut v = self.q_per_previous[i] * u_prev;
             for (j, z) in z0.iter().enumerate() {
@@ -314,7 +420,7 @@ impl MpcProblem {
     }
 
     /// q for a start state, the previewed curvatures and the previous command.
-    pub fn linear_term(&self, z0: &[f64; STATES], kappa: &[f64], u_prev: f64) -> Vec<f64> {
+    pub fn linear_term(&self, z0: &[f64], kappa: &[f64], u_prev: f64) -> Vec<f64> {
         let mut q = vec![0.0; self.steps()];
         self.add_linear_term(z0, kappa, u_prev, 1.0, &mut q);
         q
@@ -476,10 +582,12 @@ fn status_name(s: SolverStatus) -> &'static str {
     }
 }
 
-/// One grid speed's data: the control-period model for the delay prediction and the QP.
+/// One grid speed's data: the control-period model for the delay prediction, the steady state
+/// per curvature and the QP.
 struct GridPoint {
     tick_a: DMatrix<f64>,
     tick_b: DMatrix<f64>,
+    sigma: Vec<f64>,
     problem: MpcProblem,
 }
 
@@ -492,10 +600,16 @@ pub struct Mpc {
     /// u_{k−1}, …, u_{k−d−1}: the controller's own outputs, newest first (d + 1 of them: the
     /// delay prediction needs the command acting before the oldest in flight).
     history_rad: Vec<f64>,
-    /// Per-step work: H and q blended between grid speeds, the previewed curvatures.
+    /// The articulation at the previous step, for its rate (articulated model only).
+    prev_articulation_rad: Option<f64>,
+    /// Per-step work: H and q blended between grid speeds, the previewed curvatures, the
+    /// state and the steady state per curvature.
     h: DMatrix<f64>,
     q: Vec<f64>,
     kappa: Vec<f64>,
+    z: Vec<f64>,
+    z_next: Vec<f64>,
+    sigma: Vec<f64>,
     core: Core,
 }
 
@@ -507,10 +621,11 @@ impl Mpc {
         let grid = speeds_mps
             .iter()
             .map(|&v| {
-                let tick = lqr::design(&cfg.model, &cfg.weights, v, CONTROL_PERIOD_S, 0)?;
+                let tick = cfg.design_at(v, CONTROL_PERIOD_S)?;
                 Ok(GridPoint {
                     tick_a: tick.a,
                     tick_b: tick.b,
+                    sigma: cfg.steady_state_per_curvature(v)?,
                     problem: cfg.problem(v)?,
                 })
             })
@@ -528,14 +643,19 @@ impl Mpc {
         )?;
         let delay = cfg.model.delay_steps();
         debug_assert!(delay <= MAX_DELAY_STEPS);
+        let n = cfg.states();
         Ok(Self {
             speeds_mps,
             h: first.problem.h.clone(),
             grid,
             qp,
             history_rad: vec![f64::NAN; delay + 1],
+            prev_articulation_rad: None,
             q: vec![0.0; steps],
             kappa: vec![0.0; steps + 1],
+            z: vec![0.0; n],
+            z_next: vec![0.0; n],
+            sigma: vec![0.0; n],
             core: Core::new(cfg.limits),
             cfg,
         })
@@ -553,13 +673,33 @@ impl Mpc {
             (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
         }
     }
+
+    /// z̃ now, about the steady state of the curvature here: the LQR's error state, with the
+    /// articulation and its rate (by difference over one control period) when articulated.
+    fn measure(&mut self, obs: &Observation, pr: &Projection, kappa_now: f64) {
+        let (n, sg) = (self.z.len(), &self.sigma);
+        let steer = n - 2;
+        let e = lqr::error_state(obs, pr, kappa_now, sg[2] * kappa_now, sg[steer] * kappa_now);
+        let oldest = self.history_rad[self.history_rad.len() - 1];
+        let z = &mut self.z;
+        z[..4].copy_from_slice(&e[..4]);
+        z[steer] = e[4];
+        z[n - 1] = oldest - sg[n - 1] * kappa_now;
+        if n == 8 {
+            let rate = self
+                .prev_articulation_rad
+                .map_or(0.0, |g| (obs.articulation_rad - g) / CONTROL_PERIOD_S);
+            z[4] = obs.articulation_rad - sg[4] * kappa_now;
+            z[5] = rate;
+            self.prev_articulation_rad = Some(obs.articulation_rad);
+        }
+    }
 }
 
 impl LateralController for Mpc {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let v = obs.speed_mps.abs();
-        let design_v = v.max(self.cfg.schedule.min_speed_mps);
         let (lo, hi, t) = self.bracket(v);
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
@@ -568,24 +708,12 @@ impl LateralController for Mpc {
             let s = (pr.s_m + v * ahead_s).min(obs.road.length_m());
             obs.road.eval_plan(s).curvature_1pm
         };
-        let sigma = self.cfg.steady_state_per_curvature(design_v);
-        // z̃ now, about the steady state of the curvature here.
+        let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
+        for ((s, a), b) in self.sigma.iter_mut().zip(&g_lo.sigma).zip(&g_hi.sigma) {
+            *s = (1.0 - t) * a + t * b;
+        }
         let kappa_now = kappa_at(0.0);
-        let e = lqr::error_state(
-            obs,
-            &pr,
-            kappa_now,
-            sigma[2] * kappa_now,
-            sigma[4] * kappa_now,
-        );
-        let mut z = [
-            e[0],
-            e[1],
-            e[2],
-            e[3],
-            e[4],
-            self.history_rad[self.history_rad.len() - 1] - sigma[5] * kappa_now,
-        ];
+        self.measure(obs, &pr, kappa_now);
         // Over the delay, with the commands in flight (oldest first).
         let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
         let mut kappa_prev = kappa_now;
@@ -593,15 +721,20 @@ impl LateralController for Mpc {
         for i in 0..delay {
             let du = self.history_rad[delay - 1 - i] - self.history_rad[delay - i];
             let kappa_next = kappa_at((i + 1) as f64 * CONTROL_PERIOD_S);
-            let mut next = [0.0; STATES];
-            for (r, n) in next.iter_mut().enumerate() {
+            let z = &self.z;
+            for (r, next) in self.z_next.iter_mut().enumerate() {
                 let row = |g: &GridPoint| {
-                    (0..STATES).map(|c| g.tick_a[(r, c)] * z[c]).sum::<f64>()
+                    z.iter()
+                        .enumerate()
+                        .map(|(c, zc)| g.tick_a[(r, c)] * zc)
+                        .sum::<f64>()
                         + g.tick_b[(r, 0)] * du
                 };
-                *n = (1.0 - t) * row(g_lo) + t * row(g_hi) + sigma[r] * (kappa_prev - kappa_next);
+                *next = (1.0 - t) * row(g_lo)
+                    + t * row(g_hi)
+                    + self.sigma[r] * (kappa_prev - kappa_next);
             }
-            z = next;
+            std::mem::swap(&mut self.z, &mut self.z_next);
             kappa_prev = kappa_next;
         }
         // The horizon's curvatures, from the end of the delay.
@@ -612,9 +745,9 @@ impl LateralController for Mpc {
         let u_prev = self.history_rad[0];
         self.q.fill(0.0);
         g_lo.problem
-            .add_linear_term(&z, &self.kappa, u_prev, 1.0 - t, &mut self.q);
+            .add_linear_term(&self.z, &self.kappa, u_prev, 1.0 - t, &mut self.q);
         g_hi.problem
-            .add_linear_term(&z, &self.kappa, u_prev, t, &mut self.q);
+            .add_linear_term(&self.z, &self.kappa, u_prev, t, &mut self.q);
         for ((h, a), b) in self.h.iter_mut().zip(&g_lo.problem.h).zip(&g_hi.problem.h) {
             *h = (1.0 - t) * a + t * b;
         }

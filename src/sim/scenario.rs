@@ -14,9 +14,9 @@ use serde_json::Value;
 use super::SimError;
 use super::disturbance::Disturbances;
 use crate::control::speed::SpeedProfile;
-use crate::control::{ControllerConfig, SingleTrackModel};
+use crate::control::{ControllerConfig, SingleTrackModel, TrailerModel};
 use crate::metrics::MetricsConfig;
-use crate::vehicle::PlantConfig;
+use crate::vehicle::{PlantConfig, VehicleParams};
 
 /// One closed-loop run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -338,7 +338,7 @@ impl Suite {
                         ))
                     };
                     fill_linear_model(&mut v, base_dir, &mut models)
-                        .map_err(|e| named(format!(".model: {e}")))?;
+                        .map_err(|e| named(format!(".{e}")))?;
                     if let Some(c) = v.get("controller") {
                         serde_json::from_value::<ControllerConfig>(c.clone())
                             .map_err(|e| named(format!(": {e}")))?;
@@ -551,35 +551,67 @@ fn expand_controllers(base: &Value, list: &[ControllerVariant]) -> Result<Vec<Va
 
 /// An `lqr` or `mpc` controller without `model` gets the scenario vehicle file's
 /// ([`SingleTrackModel::from_vehicle`]: the file as the controllers know it, before any
-/// disturbance), each file read once.
+/// disturbance), and an `articulated` `mpc` without `trailer` the file's trailer
+/// ([`TrailerModel::from_vehicle`]); each file read once. Errors start with the field.
 fn fill_linear_model(
     v: &mut Value,
     base_dir: &Path,
-    models: &mut HashMap<PathBuf, SingleTrackModel>,
+    models: &mut HashMap<PathBuf, (SingleTrackModel, Option<TrailerModel>)>,
 ) -> Result<(), String> {
-    let needs_model = v.get("controller").is_some_and(|c| {
-        matches!(c.get("type").and_then(Value::as_str), Some("lqr" | "mpc"))
-            && c.get("model").is_none()
-    });
-    if !needs_model {
+    let Some(c) = v.get("controller") else {
+        return Ok(());
+    };
+    let kind = c.get("type").and_then(Value::as_str);
+    let needs_model = matches!(kind, Some("lqr" | "mpc")) && c.get("model").is_none();
+    let needs_trailer = kind == Some("mpc")
+        && c.get("articulated").and_then(Value::as_bool) == Some(true)
+        && c.get("trailer").is_none();
+    if !(needs_model || needs_trailer) {
         return Ok(());
     }
+    let field = if needs_model { "model" } else { "trailer" };
     let vehicle = v
         .get("vehicle")
         .and_then(Value::as_str)
-        .ok_or("absent, and the scenario names no vehicle to take it from")?;
-    let path = resolve_path(base_dir, vehicle);
-    let model = match models.get(&path) {
+        .ok_or(format!(
+            "{field}: absent, and the scenario names no vehicle to take it from"
+        ))?
+        .to_string();
+    let path = resolve_path(base_dir, &vehicle);
+    let (model, trailer) = match models.get(&path) {
         Some(m) => *m,
         None => {
-            let m = SingleTrackModel::from_vehicle_file(&path)
-                .map_err(|e| format!("absent, and the vehicle file's could not be made: {e}"))?;
+            let made = VehicleParams::from_file(&path).and_then(|p| {
+                Ok((
+                    SingleTrackModel::from_vehicle(&p)?,
+                    TrailerModel::from_vehicle(&p)?,
+                ))
+            });
+            let m = made.map_err(|e| {
+                format!("{field}: absent, and the vehicle file's could not be made: {e}")
+            })?;
             *models.entry(path).or_insert(m)
         }
     };
-    let model = serde_json::to_value(model).map_err(|e| e.to_string())?;
-    if let Some(c) = v.get_mut("controller").and_then(Value::as_object_mut) {
-        c.insert("model".into(), model);
+    let mut insert = |key: &str, value: Value| {
+        if let Some(c) = v.get_mut("controller").and_then(Value::as_object_mut) {
+            c.insert(key.into(), value);
+        }
+    };
+    if needs_model {
+        insert(
+            "model",
+            serde_json::to_value(model).map_err(|e| e.to_string())?,
+        );
+    }
+    if needs_trailer {
+        let trailer = trailer.ok_or(format!(
+            "trailer: absent, and the vehicle file {vehicle} has no trailer (`articulated` needs one)"
+        ))?;
+        insert(
+            "trailer",
+            serde_json::to_value(trailer).map_err(|e| e.to_string())?,
+        );
     }
     Ok(())
 }

@@ -215,20 +215,11 @@ fn lqr_settles_from_a_half_metre_offset_on_the_kinematic_plant() {
 /// with their wider curves, are held with both vehicles: README, "Baselines").
 #[test]
 fn lqr_holds_the_lane_on_the_rapier_plant() {
-    let v = serde_json::json!({
-        "name": "lqr_half_circle",
-        "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
-        "vehicle": "vehicles/tractor_4x2.json",
-        "controller": { "type": "lqr", "model": model("tractor_4x2") },
-        "speed": { "type": "constant", "kmh": 60 },
-        "duration_s": 15.0
-    });
-    let scn: truckbench::sim::Scenario = serde_json::from_value(v).unwrap();
-    let out = truckbench::sim::run(
-        &truckbench::sim::Prepared::new(&scn).unwrap(),
-        &std::sync::atomic::AtomicBool::new(false),
-    )
-    .unwrap();
+    let out = crate::common::half_circle_run(
+        "tractor_4x2",
+        serde_json::json!({ "type": "lqr", "model": model("tractor_4x2") }),
+        0.0,
+    );
     let worst = out
         .trace
         .samples

@@ -7,6 +7,8 @@ use truckbench::control::{
     unconstrained_optimum,
 };
 use truckbench::sim::EventKind;
+
+use crate::common::half_circle_run;
 use truckbench::vehicle::VehicleParams;
 
 fn model(vehicle: &str) -> SingleTrackModel {
@@ -132,29 +134,12 @@ fn the_qp_holds_the_steer_rate_and_angle_bounds_when_they_bind() {
     );
 }
 
-fn rapier_run(controller: serde_json::Value, offset_m: f64) -> truckbench::sim::RunOutput {
-    let v = serde_json::json!({
-        "name": "mpc_half_circle",
-        "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
-        "vehicle": "vehicles/tractor_4x2.json",
-        "controller": controller,
-        "speed": { "type": "constant", "kmh": 60 },
-        "initial_offset_m": offset_m,
-        "duration_s": 15.0
-    });
-    let scn: truckbench::sim::Scenario = serde_json::from_value(v).unwrap();
-    truckbench::sim::run(
-        &truckbench::sim::Prepared::new(&scn).unwrap(),
-        &std::sync::atomic::AtomicBool::new(false),
-    )
-    .unwrap()
-}
-
 /// A 0.5 m start offset (the body's edge 0.1 m inside the lane line) into a R 200 m curve: the MPC's own commands never ask for more than the
 /// steer-rate bound (the shared saturation after it never acts), and it holds the lane.
 #[test]
 fn mpc_holds_the_lane_within_its_rate_bound_on_the_rapier_plant() {
-    let out = rapier_run(
+    let out = half_circle_run(
+        "tractor_4x2",
         serde_json::json!({ "type": "mpc", "model": model("tractor_4x2") }),
         0.5,
     );
@@ -184,7 +169,8 @@ fn mpc_holds_the_lane_within_its_rate_bound_on_the_rapier_plant() {
 #[test]
 fn solver_failures_are_events_and_counted_not_panics() {
     // One interior-point iteration cannot solve the QP: every step falls back.
-    let out = rapier_run(
+    let out = half_circle_run(
+        "tractor_4x2",
         serde_json::json!({ "type": "mpc", "model": model("tractor_4x2"), "max_iterations": 1 }),
         0.2,
     );
@@ -269,4 +255,107 @@ fn bad_mpc_fields_are_errors_naming_the_field() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("length"), "{err}");
+}
+
+fn trailer(vehicle: &str) -> truckbench::control::TrailerModel {
+    let path = format!("{}/vehicles/{vehicle}.json", env!("CARGO_MANIFEST_DIR"));
+    truckbench::control::TrailerModel::from_vehicle(
+        &VehicleParams::from_file(path.as_ref()).unwrap(),
+    )
+    .unwrap()
+    .unwrap()
+}
+
+/// The articulated model's steady state grows with u² at the rates the vehicle file's static
+/// loads give in closed form: the understeer gradient (W_f/C_f − W_r/C_r)/g and the
+/// articulation gain (W_r/C_r − W_t/C_t)/g.
+#[test]
+fn articulated_steady_state_matches_the_closed_form_gradients_of_the_coupled_vehicle() {
+    let path = format!(
+        "{}/vehicles/tractor_semitrailer.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let params = VehicleParams::from_file(path.as_ref()).unwrap();
+    let lc = params.linear_constants().unwrap();
+    let cfg: MpcConfig = serde_json::from_value(serde_json::json!({
+        "model": model("tractor_semitrailer"),
+        "articulated": true,
+        "trailer": trailer("tractor_semitrailer"),
+    }))
+    .unwrap();
+    let (u0, u1) = (5.0, 25.0);
+    let (s0, s1) = (
+        cfg.steady_state_per_curvature(u0).unwrap(),
+        cfg.steady_state_per_curvature(u1).unwrap(),
+    );
+    let per_ay = |i: usize| (s1[i] - s0[i]) / (u1 * u1 - u0 * u0);
+    let (k_steer, k_art) = (per_ay(6), per_ay(4));
+    let k_art_closed = lc.articulation_gain_rad_per_mps2.unwrap();
+    println!(
+        "understeer {k_steer:.4e} (closed form {:.4e}), articulation {k_art:.4e} (closed form {k_art_closed:.4e}) rad/(m/s²)",
+        lc.understeer_rad_per_mps2
+    );
+    assert!((k_steer - lc.understeer_rad_per_mps2).abs() < 1e-4 * lc.understeer_rad_per_mps2.abs());
+    assert!((k_art - k_art_closed).abs() < 1e-4 * k_art_closed.abs());
+    // At walking pace the steer is the kinematic L₁·κ.
+    let slow = cfg.steady_state_per_curvature(0.5).unwrap();
+    assert!((slow[6] - 3.5).abs() < 0.01, "{}", slow[6]);
+}
+
+#[test]
+fn articulated_mpc_holds_the_semitrailer_in_its_lane_on_the_rapier_plant() {
+    let out = half_circle_run(
+        "tractor_semitrailer",
+        serde_json::json!({ "type": "mpc", "model": model("tractor_semitrailer"), "articulated": true,
+                            "trailer": trailer("tractor_semitrailer") }),
+        0.3,
+    );
+    let s = &out.trace.samples;
+    let late = |f: fn(&truckbench::sim::TraceSample) -> f64| {
+        s.iter()
+            .filter(|s| s.time_s > 8.0)
+            .map(f)
+            .fold(0.0, |m: f64, x| m.max(x.abs()))
+    };
+    let (sa, tt) = (
+        late(|s| s.cte_steer_axle_m),
+        late(|s| s.cte_trailer_axle_m.unwrap_or(f64::NAN)),
+    );
+    println!(
+        "articulated MPC, semitrailer, R 200 m at 60 km/h: max |CTE| after 8 s SA {sa:.3} m, trailer axle {tt:.3} m"
+    );
+    assert!(out.failures.is_empty(), "{:?}", out.failures);
+    assert!(s.iter().all(|s| s.controller.solver_failure.is_none()));
+    assert!(sa < 0.15 && tt < 0.3, "SA {sa} m, trailer axle {tt} m");
+}
+
+#[test]
+fn articulated_without_a_trailer_is_refused_naming_the_trailer() {
+    let err = ControllerConfig::from_json(
+        &serde_json::json!({ "type": "mpc", "model": model("tractor_4x2"), "articulated": true })
+            .to_string(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("trailer"), "{err}");
+    // A suite fills the trailer in from the vehicle file, and says so when the file has none.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let suite = |vehicle: &str| {
+        let text = format!(
+            r#"{{ "name": "art", "scenarios": [{{ "name": "s", "road": "straight",
+                "vehicle": "vehicles/{vehicle}.json", "speed": {{ "type": "constant", "kmh": 60 }},
+                "controller": {{ "type": "mpc", "articulated": true }} }}] }}"#
+        );
+        truckbench::sim::Suite::parse(&text, &root.join("art.json"), root)
+    };
+    let filled = suite("tractor_semitrailer").unwrap();
+    match &filled.scenarios[0].controller {
+        ControllerConfig::Mpc(c) => assert_eq!(c.trailer, Some(trailer("tractor_semitrailer"))),
+        other => panic!("{other:?}"),
+    }
+    let err = suite("tractor_4x2").err().unwrap().to_string();
+    assert!(
+        err.contains("controller.trailer") && err.contains("no trailer"),
+        "{err}"
+    );
 }

@@ -156,6 +156,7 @@ fn the_robustness_suites_run_every_sweep_with_the_baselines_too() {
         per(&[
             ("clothoid", 102),
             ("lqr", 102),
+            ("mpc", 102),
             ("pure_pursuit", 102),
             ("stanley", 102)
         ])
