@@ -54,7 +54,8 @@ pub use lqr::{
 };
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
 pub use mpc::{
-    Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, TrailerWeights, unconstrained_optimum,
+    Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, SteadyStateSource, TrailerWeights,
+    unconstrained_optimum,
 };
 
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
@@ -381,7 +382,7 @@ impl ControllerConfig {
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
             Self::External(c) => Box::new(ExternalController::new(c.clone(), geom)?),
             Self::Lqr(c) => Box::new(Lqr::new(*c, geom)?),
-            Self::Mpc(c) => Box::new(Mpc::new(*c, geom)?),
+            Self::Mpc(c) => Box::new(Mpc::new(*c, geom, map)?),
         })
     }
 
@@ -427,7 +428,11 @@ impl ControllerConfig {
             Self::Clothoid(c) => Some(c.curvature_map),
             Self::PurePursuit(c) => Some(c.curvature_map),
             Self::AdaptivePurePursuit(c) => Some(c.curvature_map),
-            Self::Stanley(_) | Self::External(_) | Self::Lqr(_) | Self::Mpc(_) => None,
+            // The MPC reads steady states, not a map, from the table: `lut` there means the same.
+            Self::Mpc(c) => {
+                (c.steady_state == SteadyStateSource::Lut).then_some(CurvatureMapConfig::Lut)
+            }
+            Self::Stanley(_) | Self::External(_) | Self::Lqr(_) => None,
         }
     }
 

@@ -30,6 +30,8 @@
 //! [`super::articulated`], with the articulation Γ and its rate (Γ̇ by difference of the
 //! observed articulation over one control period) in z̃ before δ, and its own steady state.
 
+use std::sync::Arc;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
@@ -42,8 +44,8 @@ use super::articulated::{self, TrailerModel};
 use super::baselines::Core;
 use super::lqr::{self, LqrDesign, LqrWeights, MAX_DELAY_STEPS, SingleTrackModel, SpeedSchedule};
 use super::{
-    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
-    Observation, SteerLimits, TrackingPoint, invalid, non_negative,
+    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, CurvatureToSteer,
+    LateralController, Observation, SteerLimits, TrackingPoint, invalid, non_negative,
 };
 use crate::road::Projection;
 
@@ -130,6 +132,27 @@ pub struct MpcConfig {
     /// Extra stage weights of the articulated model.
     #[serde(default, skip_serializing_if = "TrailerWeights::is_default")]
     pub trailer_weights: TrailerWeights,
+    /// The steady state the MPC regulates about on a curve: `model` (default), the linear
+    /// model's own; `lut`, the steer and CG sideslip of the vehicle's measured curvature-to-steer
+    /// table (the scenario's `lut`), which hold where the linear tyres no longer do (the
+    /// articulation, which the table does not record, stays the model's).
+    #[serde(default, skip_serializing_if = "SteadyStateSource::is_model")]
+    pub steady_state: SteadyStateSource,
+}
+
+/// Where the MPC's steady state comes from (see [`MpcConfig::steady_state`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SteadyStateSource {
+    #[default]
+    Model,
+    Lut,
+}
+
+impl SteadyStateSource {
+    fn is_model(&self) -> bool {
+        *self == Self::Model
+    }
 }
 
 fn is_false(b: &bool) -> bool {
@@ -264,7 +287,7 @@ impl MpcConfig {
             &d.q,
             d.r,
             &d.p,
-            &self.steady_state_per_curvature(speed_mps)?,
+            &self.channels(),
             self.horizon.steps,
         ))
     }
@@ -292,12 +315,31 @@ impl MpcConfig {
         )
     }
 
-    /// σ: the steady state of z̃'s coordinates per unit path curvature. Single-track: the LQR's
-    /// (the steer from the whole vehicle's understeer gradient); articulated: the model's own.
+    /// The steady-state channels' basis vectors in z̃: heading error e_2; steer, which moves δ
+    /// and u₋₁ together; articulation e_4 when articulated.
+    pub fn channels(&self) -> Vec<DVector<f64>> {
+        let n = self.states();
+        let unit = |idx: &[usize]| {
+            let mut v = DVector::zeros(n);
+            for &i in idx {
+                v[i] = 1.0;
+            }
+            v
+        };
+        let mut c = vec![unit(&[2]), unit(&[n - 2, n - 1])];
+        if self.articulated_trailer().is_some() {
+            c.push(unit(&[4]));
+        }
+        c
+    }
+
+    /// The linear model's steady state per unit path curvature, per channel (heading error,
+    /// steer, articulation). Single-track: the LQR's (the steer from the whole vehicle's
+    /// understeer gradient); articulated: the articulated model's own.
     pub fn steady_state_per_curvature(&self, speed_mps: f64) -> Result<Vec<f64>, ControlError> {
         let Some(tr) = self.articulated_trailer() else {
             let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
-            return Ok(vec![0.0, 0.0, heading, 0.0, steer, steer]);
+            return Ok(vec![heading, steer]);
         };
         let (heading, gamma, steer) = articulated::steady_state(&self.model, tr, speed_mps, 1.0)
             .ok_or_else(|| {
@@ -306,60 +348,63 @@ impl MpcConfig {
                     format!("no articulated steady state at {speed_mps} m/s"),
                 )
             })?;
-        Ok(vec![0.0, 0.0, heading, 0.0, gamma, 0.0, steer, steer])
+        Ok(vec![heading, steer, gamma])
     }
 }
 
 /// The QP min ½UᵀHU + qᵀU over the commands U of one horizon, condensed at one speed from
-/// z̃_{j+1} = A·z̃_j + B·Δu_j + σ·(κ_j − κ_{j+1}), Δu_j = u_j − u_{j−1}, with cost
-/// Σ_{j=1}^{N−1} z̃_jᵀQz̃_j + z̃_NᵀP_N z̃_N + R·Σ_{j=0}^{N−1} Δu_j²; q is linear in the start state
-/// z̃₀, the previewed curvatures κ₀…κ_N and the previous command u₋₁.
+/// z̃_{j+1} = A·z̃_j + B·Δu_j + (s_j − s_{j+1}), Δu_j = u_j − u_{j−1}, with cost
+/// Σ_{j=1}^{N−1} z̃_jᵀQz̃_j + z̃_NᵀP_N z̃_N + R·Σ_{j=0}^{N−1} Δu_j². s_j is the steady state at
+/// the j-th previewed point, Σ_c v_{c,j}·b_c over the steady-state channels c (heading error,
+/// steer, articulation) with basis vectors b_c in z̃; q is linear in the start state z̃₀, the
+/// channel values v_{c,0…N} and the previous command u₋₁.
 #[derive(Debug, Clone)]
 pub struct MpcProblem {
     pub h: DMatrix<f64>,
-    /// ∂q/∂z̃₀, N × 6.
+    /// ∂q/∂z̃₀, N × n.
     pub q_per_state: DMatrix<f64>,
-    /// ∂q/∂κ, N × (N + 1).
-    pub q_per_curvature: DMatrix<f64>,
+    /// ∂q/∂v_c per channel, each N × (N + 1).
+    pub q_per_channel: Vec<DMatrix<f64>>,
     /// ∂q/∂u₋₁, N.
     pub q_per_previous: DVector<f64>,
 }
 
 impl MpcProblem {
     /// Condense the horizon: `a` (n × n), `b` (n × 1) of z̃ with input Δu, stage weight `q`,
-    /// rate weight `r`, terminal weight `terminal`, steady state per curvature `sigma`.
+    /// rate weight `r`, terminal weight `terminal`, steady-state channel basis `channels`.
     pub fn condense(
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
         q: &DMatrix<f64>,
         r: f64,
         terminal: &DMatrix<f64>,
-        sigma: &[f64],
+        channels: &[DVector<f64>],
         steps: usize,
     ) -> Self {
         let (n, nn) = (a.nrows(), steps);
-        // Stacked z̃_1 … z̃_N = Φ·z̃₀ + Γ·ΔU + G_κ·κ, built by propagating unit inputs.
+        // Stacked z̃_1 … z̃_N = Φ·z̃₀ + Γ·ΔU + Σ_c G_c·v_c, built by propagating unit inputs.
         let mut phi = DMatrix::zeros(n * nn, n);
         let mut gamma = DMatrix::zeros(n * nn, nn);
-        let mut g_kappa = DMatrix::zeros(n * nn, nn + 1);
+        let mut g_channel = vec![DMatrix::zeros(n * nn, nn + 1); channels.len()];
         let mut power = DMatrix::<f64>::identity(n, n);
         for j in 0..nn {
             power = a * &power;
             phi.view_mut((j * n, 0), (n, n)).copy_from(&power);
         }
-        let sigma = DVector::from_row_slice(sigma);
         for i in 0..nn {
-            // Δu_i enters z̃_{i+1}; κ_i enters z̃_{i+1} with +σ and κ_{i+1} with −σ.
+            // Δu_i enters z̃_{i+1}; v_{c,i} enters z̃_{i+1} with +b_c and v_{c,i+1} with −b_c.
             let mut zb = b.column(0).into_owned();
-            let mut zs = sigma.clone();
+            let mut zs: Vec<DVector<f64>> = channels.to_vec();
             for j in i..nn {
                 gamma.view_mut((j * n, i), (n, 1)).copy_from(&zb);
-                let mut cell = g_kappa.view_mut((j * n, i), (n, 1));
-                cell += &zs;
-                let mut next = g_kappa.view_mut((j * n, i + 1), (n, 1));
-                next -= &zs;
+                for (g, z) in g_channel.iter_mut().zip(&mut zs) {
+                    let mut cell = g.view_mut((j * n, i), (n, 1));
+                    cell += &*z;
+                    let mut next = g.view_mut((j * n, i + 1), (n, 1));
+                    next -= &*z;
+                    *z = a * &*z;
+                }
                 zb = a * zb;
-                zs = a * zs;
             }
         }
         // ΔU = D·U − e₀·u₋₁.
@@ -369,36 +414,29 @@ impl MpcProblem {
         }
         let g_u = &gamma * &dmat;
         let g_prev = -gamma.column(0).into_owned();
-        // Q̄·G_u, block by block (Q̄ is block diagonal).
-        let mut qbar_g = DMatrix::zeros(n * nn, nn);
-        let mut qbar_phi = DMatrix::zeros(n * nn, n);
-        let mut qbar_gk = DMatrix::zeros(n * nn, nn + 1);
-        let mut qbar_gp = DVector::zeros(n * nn);
-        for j in 0..nn {
-            let w = if j + 1 == nn { terminal } else { q };
-            let rows = j * n;
-            qbar_g
-                .view_mut((rows, 0), (n, nn))
-                .copy_from(&(w * g_u.view((rows, 0), (n, nn))));
-            qbar_phi
-                .view_mut((rows, 0), (n, n))
-                .copy_from(&(w * phi.view((rows, 0), (n, n))));
-            qbar_gk
-                .view_mut((rows, 0), (n, nn + 1))
-                .copy_from(&(w * g_kappa.view((rows, 0), (n, nn + 1))));
-            qbar_gp
-                .rows_mut(rows, n)
-                .copy_from(&(w * g_prev.rows(rows, n)));
-        }
+        // Q̄·G, block by block (Q̄ is block diagonal).
+        let weigh = |m: &DMatrix<f64>| {
+            let mut out = DMatrix::zeros(m.nrows(), m.ncols());
+            for j in 0..nn {
+                let w = if j + 1 == nn { terminal } else { q };
+                let rows = j * n;
+                out.view_mut((rows, 0), (n, m.ncols()))
+                    .copy_from(&(w * m.view((rows, 0), (n, m.ncols()))));
+            }
+            out
+        };
         let g_ut = g_u.transpose();
-        let h = &g_ut * &qbar_g + dmat.transpose() * &dmat * r;
-        let mut q_per_previous = &g_ut * &qbar_gp;
+        let h = &g_ut * weigh(&g_u) + dmat.transpose() * &dmat * r;
+        let mut q_per_previous = (&g_ut
+            * weigh(&DMatrix::from_column_slice(n * nn, 1, g_prev.as_slice())))
+        .column(0)
+        .into_owned();
         // −R·Dᵀe₀: only the first row of D has e₀ in it.
         q_per_previous[0] -= r;
         Self {
             h: (&h + h.transpose()) / 2.0,
-            q_per_state: &g_ut * &qbar_phi,
-            q_per_curvature: &g_ut * &qbar_gk,
+            q_per_state: &g_ut * weigh(&phi),
+            q_per_channel: g_channel.iter().map(|g| &g_ut * weigh(g)).collect(),
             q_per_previous,
         }
     }
@@ -407,25 +445,36 @@ impl MpcProblem {
         self.h.nrows()
     }
 
-    /// q for a start state, the previewed curvatures κ₀…κ_N and the previous command, added
-    /// into `out` with weight `scale` (for blending two grid speeds).
-    fn add_linear_term(&self, z0: &[f64], kappa: &[f64], u_prev: f64, scale: f64, out: &mut [f64]) {
+    /// q for a start state, the steady-state channel values (channel after channel, N + 1 each)
+    /// and the previous command, added into `out` with weight `scale` (for blending two grid
+    /// speeds).
+    fn add_linear_term(
+        &self,
+        z0: &[f64],
+        steady: &[f64],
+        u_prev: f64,
+        scale: f64,
+        out: &mut [f64],
+    ) {
+        let points = self.steps() + 1;
         for (i, o) in out.iter_mut().enumerate() {
             let mut v = self.q_per_previous[i] * u_prev;
             for (j, z) in z0.iter().enumerate() {
                 v += self.q_per_state[(i, j)] * z;
             }
-            for (j, k) in kappa.iter().enumerate() {
-                v += self.q_per_curvature[(i, j)] * k;
+            for (g, values) in self.q_per_channel.iter().zip(steady.chunks(points)) {
+                for (j, x) in values.iter().enumerate() {
+                    v += g[(i, j)] * x;
+                }
             }
             *o += scale * v;
         }
     }
 
-    /// q for a start state, the previewed curvatures and the previous command.
-    pub fn linear_term(&self, z0: &[f64], kappa: &[f64], u_prev: f64) -> Vec<f64> {
+    /// q for a start state, the steady-state channel values and the previous command.
+    pub fn linear_term(&self, z0: &[f64], steady: &[f64], u_prev: f64) -> Vec<f64> {
         let mut q = vec![0.0; self.steps()];
-        self.add_linear_term(z0, kappa, u_prev, 1.0, &mut q);
+        self.add_linear_term(z0, steady, u_prev, 1.0, &mut q);
         q
     }
 
@@ -585,8 +634,8 @@ fn status_name(s: SolverStatus) -> &'static str {
     }
 }
 
-/// One grid speed's data: the control-period model for the delay prediction, the steady state
-/// per curvature and the QP.
+/// One grid speed's data: the control-period model for the delay prediction, the linear
+/// model's steady state per curvature (per channel) and the QP.
 struct GridPoint {
     tick_a: DMatrix<f64>,
     tick_b: DMatrix<f64>,
@@ -600,16 +649,20 @@ pub struct Mpc {
     speeds_mps: Vec<f64>,
     grid: Vec<GridPoint>,
     qp: MpcQp,
+    /// The measured table, when the steady state is the LUT's, and the point it is read at.
+    lut: Option<Arc<dyn CurvatureToSteer>>,
+    cg: TrackingPoint,
+    channels: Vec<DVector<f64>>,
     /// u_{k−1}, …, u_{k−d−1}: the controller's own outputs, newest first (d + 1 of them: the
     /// delay prediction needs the command acting before the oldest in flight).
     history_rad: Vec<f64>,
     /// The articulation at the previous step, for its rate (articulated model only).
     prev_articulation_rad: Option<f64>,
-    /// Per-step work: H and q blended between grid speeds, the previewed curvatures, the
-    /// state and the steady state per curvature.
+    /// Per-step work: H and q blended between grid speeds, the steady-state channel values at
+    /// the horizon's points, the state, the model's steady state per curvature.
     h: DMatrix<f64>,
     q: Vec<f64>,
-    kappa: Vec<f64>,
+    steady: Vec<f64>,
     z: Vec<f64>,
     z_next: Vec<f64>,
     sigma: Vec<f64>,
@@ -617,9 +670,22 @@ pub struct Mpc {
 }
 
 impl Mpc {
-    pub fn new(cfg: MpcConfig, geom: &ControlGeometry) -> Result<Self, ControlError> {
+    pub fn new(
+        cfg: MpcConfig,
+        geom: &ControlGeometry,
+        lut: Option<Arc<dyn CurvatureToSteer>>,
+    ) -> Result<Self, ControlError> {
         cfg.validate()?;
         lqr::check_wheelbase(&cfg.model, geom)?;
+        let lut = match cfg.steady_state {
+            SteadyStateSource::Model => None,
+            SteadyStateSource::Lut => Some(lut.ok_or_else(|| {
+                invalid(
+                    "steady_state",
+                    "`lut` needs the vehicle's curvature-to-steer table (the scenario's `lut`)",
+                )
+            })?),
+        };
         let speeds_mps = cfg.schedule.speeds();
         let grid = speeds_mps
             .iter()
@@ -646,19 +712,22 @@ impl Mpc {
         )?;
         let delay = cfg.model.delay_steps();
         debug_assert!(delay <= MAX_DELAY_STEPS);
-        let n = cfg.states();
+        let (n, channels) = (cfg.states(), cfg.channels());
         Ok(Self {
             speeds_mps,
             h: first.problem.h.clone(),
             grid,
             qp,
+            lut,
+            cg: cfg.tracking_point(),
             history_rad: vec![f64::NAN; delay + 1],
             prev_articulation_rad: None,
             q: vec![0.0; steps],
-            kappa: vec![0.0; steps + 1],
+            steady: vec![0.0; channels.len() * (steps + 1)],
             z: vec![0.0; n],
             z_next: vec![0.0; n],
-            sigma: vec![0.0; n],
+            sigma: vec![0.0; channels.len()],
+            channels,
             core: Core::new(cfg.limits),
             cfg,
         })
@@ -677,32 +746,59 @@ impl Mpc {
         }
     }
 
-    /// z̃ now, about the steady state of the curvature here: the LQR's error state, with the
-    /// articulation and its rate (by difference over one control period) when articulated.
-    fn measure(&mut self, obs: &Observation, pr: &Projection, kappa_now: f64) {
-        let (n, sg) = (self.z.len(), &self.sigma);
-        let steer = n - 2;
-        let e = lqr::error_state(obs, pr, kappa_now, sg[2] * kappa_now, sg[steer] * kappa_now);
+    /// The steady-state channel values (heading error, steer, articulation) on a path of
+    /// curvature κ, and whether the table saturated.
+    fn steady_at(&self, speed_mps: f64, curvature_1pm: f64, out: &mut [f64]) -> bool {
+        for (o, s) in out.iter_mut().zip(&self.sigma) {
+            *o = s * curvature_1pm;
+        }
+        let Some(lut) = &self.lut else {
+            return false;
+        };
+        let look = lut.steer_for(&self.cg, speed_mps, curvature_1pm);
+        out[1] = look.steer_rad;
+        // The heading error of a body whose velocity runs along the path is minus its sideslip.
+        if let Some(beta) = lut.steady_sideslip_rad(&self.cg, speed_mps, curvature_1pm) {
+            out[0] = -beta;
+        }
+        look.saturated
+    }
+
+    /// z̃ now, about the steady state `now` here: the LQR's error state, with the articulation
+    /// and its rate (by difference over one control period) when articulated.
+    fn measure(&mut self, obs: &Observation, pr: &Projection, now: &[f64]) {
+        let n = self.z.len();
+        let e = lqr::error_state(
+            obs,
+            pr,
+            obs.road.eval_plan(pr.s_m).curvature_1pm,
+            now[0],
+            now[1],
+        );
         let oldest = self.history_rad[self.history_rad.len() - 1];
         let z = &mut self.z;
         z[..4].copy_from_slice(&e[..4]);
-        z[steer] = e[4];
-        z[n - 1] = oldest - sg[n - 1] * kappa_now;
+        z[n - 2] = e[4];
+        z[n - 1] = oldest - now[1];
         if n == 8 {
             let rate = self
                 .prev_articulation_rad
                 .map_or(0.0, |g| (obs.articulation_rad - g) / CONTROL_PERIOD_S);
-            z[4] = obs.articulation_rad - sg[4] * kappa_now;
+            z[4] = obs.articulation_rad - now[2];
             z[5] = rate;
             self.prev_articulation_rad = Some(obs.articulation_rad);
         }
     }
 }
 
+/// Steady-state channels at most: heading error, steer, articulation.
+const MAX_CHANNELS: usize = 3;
+
 impl LateralController for Mpc {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let v = obs.speed_mps.abs();
+        let design_v = v.max(self.cfg.schedule.min_speed_mps);
         let (lo, hi, t) = self.bracket(v);
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
@@ -711,21 +807,25 @@ impl LateralController for Mpc {
             let s = (pr.s_m + v * ahead_s).min(obs.road.length_m());
             obs.road.eval_plan(s).curvature_1pm
         };
-        let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
-        for ((s, a), b) in self.sigma.iter_mut().zip(&g_lo.sigma).zip(&g_hi.sigma) {
-            *s = (1.0 - t) * a + t * b;
+        for (i, s) in self.sigma.iter_mut().enumerate() {
+            *s = (1.0 - t) * self.grid[lo].sigma[i] + t * self.grid[hi].sigma[i];
         }
-        let kappa_now = kappa_at(0.0);
-        self.measure(obs, &pr, kappa_now);
+        let nc = self.channels.len();
+        let (mut prev, mut next) = ([0.0; MAX_CHANNELS], [0.0; MAX_CHANNELS]);
+        let mut saturated = self.steady_at(design_v, kappa_at(0.0), &mut prev[..nc]);
+        self.measure(obs, &pr, &prev[..nc]);
         // Over the delay, with the commands in flight (oldest first).
         let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
-        let mut kappa_prev = kappa_now;
         let delay = self.history_rad.len() - 1;
         for i in 0..delay {
             let du = self.history_rad[delay - 1 - i] - self.history_rad[delay - i];
-            let kappa_next = kappa_at((i + 1) as f64 * CONTROL_PERIOD_S);
+            saturated |= self.steady_at(
+                design_v,
+                kappa_at((i + 1) as f64 * CONTROL_PERIOD_S),
+                &mut next[..nc],
+            );
             let z = &self.z;
-            for (r, next) in self.z_next.iter_mut().enumerate() {
+            for (r, zn) in self.z_next.iter_mut().enumerate() {
                 let row = |g: &GridPoint| {
                     z.iter()
                         .enumerate()
@@ -733,24 +833,34 @@ impl LateralController for Mpc {
                         .sum::<f64>()
                         + g.tick_b[(r, 0)] * du
                 };
-                *next = (1.0 - t) * row(g_lo)
-                    + t * row(g_hi)
-                    + self.sigma[r] * (kappa_prev - kappa_next);
+                let shift: f64 = self
+                    .channels
+                    .iter()
+                    .zip(prev.iter().zip(&next))
+                    .map(|(b, (p, n))| b[r] * (p - n))
+                    .sum();
+                *zn = (1.0 - t) * row(g_lo) + t * row(g_hi) + shift;
             }
             std::mem::swap(&mut self.z, &mut self.z_next);
-            kappa_prev = kappa_next;
+            prev = next;
         }
-        // The horizon's curvatures, from the end of the delay.
+        // The horizon's steady states, from the end of the delay.
         let delay_s = delay as f64 * CONTROL_PERIOD_S;
-        for (j, k) in self.kappa.iter_mut().enumerate() {
-            *k = kappa_at(delay_s + j as f64 * self.cfg.horizon.step_s);
+        let points = self.cfg.horizon.steps + 1;
+        for j in 0..points {
+            let kappa = kappa_at(delay_s + j as f64 * self.cfg.horizon.step_s);
+            saturated |= self.steady_at(design_v, kappa, &mut next[..nc]);
+            for (c, x) in next[..nc].iter().enumerate() {
+                self.steady[c * points + j] = *x;
+            }
         }
+        let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
         let u_prev = self.history_rad[0];
         self.q.fill(0.0);
         g_lo.problem
-            .add_linear_term(&self.z, &self.kappa, u_prev, 1.0 - t, &mut self.q);
+            .add_linear_term(&self.z, &self.steady, u_prev, 1.0 - t, &mut self.q);
         g_hi.problem
-            .add_linear_term(&self.z, &self.kappa, u_prev, t, &mut self.q);
+            .add_linear_term(&self.z, &self.steady, u_prev, t, &mut self.q);
         for ((h, a), b) in self.h.iter_mut().zip(&g_lo.problem.h).zip(&g_hi.problem.h) {
             *h = (1.0 - t) * a + t * b;
         }
@@ -762,10 +872,11 @@ impl LateralController for Mpc {
             }
         };
         let it = &mut self.core.internals;
-        it.curvature_cmd_1pm = Some(self.kappa[0]);
+        it.curvature_cmd_1pm = Some(kappa_at(delay_s));
         it.lookahead_m =
             Some(v * (delay_s + self.cfg.horizon.steps as f64 * self.cfg.horizon.step_s));
         it.solver_failure = failure;
+        it.lut_saturated = saturated;
         Ok(self.core.finish_into(demand, obs, &mut self.history_rad))
     }
 

@@ -219,6 +219,7 @@ fn lqr_holds_the_lane_on_the_rapier_plant() {
         "tractor_4x2",
         serde_json::json!({ "type": "lqr", "model": model("tractor_4x2") }),
         0.0,
+        false,
     );
     let worst = out
         .trace

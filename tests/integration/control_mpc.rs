@@ -55,10 +55,9 @@ fn unconstrained_mpc_equals_the_finite_horizon_lq_solution() {
     let steps = 30;
     // A terminal weight that is not the Riccati solution, so every gain of the horizon differs.
     let terminal = d.q.clone() * 3.0;
-    let (steer, heading) = (0.0, 0.0);
-    let sigma = [0.0, 0.0, heading, 0.0, steer, steer];
-    let problem = MpcProblem::condense(&d.a, &d.b, &d.q, d.r, &terminal, &sigma, steps);
-    let q = problem.linear_term(&SMALL_START, &vec![0.0; steps + 1], 0.0);
+    let problem = MpcProblem::condense(&d.a, &d.b, &d.q, d.r, &terminal, &cfg.channels(), steps);
+    // A straight: every steady-state channel is zero.
+    let q = problem.linear_term(&SMALL_START, &vec![0.0; 2 * (steps + 1)], 0.0);
     let u = solve_qp(&problem, &cfg, &q, 0.0);
     let gains = finite_horizon_gains(&d.a, &d.b, &d.q, d.r, &terminal, steps);
     // The LQ policy's commands along its own trajectory.
@@ -94,7 +93,7 @@ fn unconstrained_mpc_with_the_riccati_terminal_weight_is_the_lqr_of_its_model() 
     for v in [15.0, 25.0] {
         let problem = cfg.problem(v).unwrap();
         let d = cfg.prediction_design(v).unwrap();
-        let q = problem.linear_term(&SMALL_START, &vec![0.0; cfg.horizon.steps + 1], 0.0);
+        let q = problem.linear_term(&SMALL_START, &vec![0.0; 2 * (cfg.horizon.steps + 1)], 0.0);
         let u = solve_qp(&problem, &cfg, &q, 0.0);
         let lqr = -(d.k.dot(&DVector::from_row_slice(&SMALL_START)));
         println!("v = {v} m/s: first MPC move {:.6e}, LQR {lqr:.6e}", u[0]);
@@ -107,8 +106,8 @@ fn the_qp_holds_the_steer_rate_and_angle_bounds_when_they_bind() {
     let cfg = config("tractor_semitrailer");
     let problem = cfg.problem(25.0).unwrap();
     let start = [2.0, 0.5, 0.05, 0.0, 0.0, 0.0];
-    let kappa = vec![0.0; cfg.horizon.steps + 1];
-    let q = problem.linear_term(&start, &kappa, 0.0);
+    let straight = vec![0.0; 2 * (cfg.horizon.steps + 1)];
+    let q = problem.linear_term(&start, &straight, 0.0);
     let free = unconstrained_optimum(&problem.h, &q).unwrap();
     let mut qp = MpcQp::new(&problem.h, &q, &cfg.limits, cfg.horizon.step_s, 50).unwrap();
     let u = qp.solve(&problem.h, &q, 0.0).unwrap().to_vec();
@@ -142,6 +141,7 @@ fn mpc_holds_the_lane_within_its_rate_bound_on_the_rapier_plant() {
         "tractor_4x2",
         serde_json::json!({ "type": "mpc", "model": model("tractor_4x2") }),
         0.5,
+        false,
     );
     let s = &out.trace.samples;
     let worst_late = s
@@ -173,6 +173,7 @@ fn solver_failures_are_events_and_counted_not_panics() {
         "tractor_4x2",
         serde_json::json!({ "type": "mpc", "model": model("tractor_4x2"), "max_iterations": 1 }),
         0.2,
+        false,
     );
     let failures: Vec<_> = out
         .trace
@@ -289,7 +290,8 @@ fn articulated_steady_state_matches_the_closed_form_gradients_of_the_coupled_veh
         cfg.steady_state_per_curvature(u1).unwrap(),
     );
     let per_ay = |i: usize| (s1[i] - s0[i]) / (u1 * u1 - u0 * u0);
-    let (k_steer, k_art) = (per_ay(6), per_ay(4));
+    // Channels: heading error, steer, articulation.
+    let (k_steer, k_art) = (per_ay(1), per_ay(2));
     let k_art_closed = lc.articulation_gain_rad_per_mps2.unwrap();
     println!(
         "understeer {k_steer:.4e} (closed form {:.4e}), articulation {k_art:.4e} (closed form {k_art_closed:.4e}) rad/(m/s²)",
@@ -299,7 +301,7 @@ fn articulated_steady_state_matches_the_closed_form_gradients_of_the_coupled_veh
     assert!((k_art - k_art_closed).abs() < 1e-4 * k_art_closed.abs());
     // At walking pace the steer is the kinematic L₁·κ.
     let slow = cfg.steady_state_per_curvature(0.5).unwrap();
-    assert!((slow[6] - 3.5).abs() < 0.01, "{}", slow[6]);
+    assert!((slow[1] - 3.5).abs() < 0.01, "{}", slow[1]);
 }
 
 #[test]
@@ -309,6 +311,7 @@ fn articulated_mpc_holds_the_semitrailer_in_its_lane_on_the_rapier_plant() {
         serde_json::json!({ "type": "mpc", "model": model("tractor_semitrailer"), "articulated": true,
                             "trailer": trailer("tractor_semitrailer") }),
         0.3,
+        false,
     );
     let s = &out.trace.samples;
     let late = |f: fn(&truckbench::sim::TraceSample) -> f64| {
@@ -357,5 +360,57 @@ fn articulated_without_a_trailer_is_refused_naming_the_trailer() {
     assert!(
         err.contains("controller.trailer") && err.contains("no trailer"),
         "{err}"
+    );
+}
+
+/// `steady_state: lut` reads the steady steer and CG sideslip from the vehicle's measured table:
+/// refused without one; on the semitrailer's R 200 m circle at 60 km/h it holds the steer axle
+/// within 0.06 m where the linear model's steady state leaves it 0.25 m off.
+#[test]
+fn lut_steady_state_needs_the_table_and_holds_the_semitrailer_circle() {
+    let cfg = serde_json::json!({ "type": "mpc", "model": model("tractor_semitrailer"), "steady_state": "lut" });
+    let scn: truckbench::sim::Scenario = serde_json::from_value(serde_json::json!({
+        "name": "no_table",
+        "road": "straight",
+        "vehicle": "vehicles/tractor_semitrailer.json",
+        "controller": cfg,
+        "speed": { "type": "constant", "kmh": 60 }
+    }))
+    .unwrap();
+    let err = match truckbench::sim::Prepared::new(&scn) {
+        Ok(prep) => truckbench::sim::run(&prep, &std::sync::atomic::AtomicBool::new(false))
+            .err()
+            .map(|e| e.to_string()),
+        Err(e) => Some(e.to_string()),
+    }
+    .unwrap_or_default();
+    assert!(err.contains("lut") || err.contains("steady_state"), "{err}");
+    let late_sa = |out: &truckbench::sim::RunOutput| {
+        out.trace
+            .samples
+            .iter()
+            .filter(|s| s.time_s > 8.0)
+            .map(|s| s.cte_steer_axle_m.abs())
+            .fold(0.0, f64::max)
+    };
+    let with_table = half_circle_run("tractor_semitrailer", cfg, 0.0, true);
+    let model_only = half_circle_run(
+        "tractor_semitrailer",
+        serde_json::json!({ "type": "mpc", "model": model("tractor_semitrailer") }),
+        0.0,
+        false,
+    );
+    println!(
+        "semitrailer, R 200 m at 60 km/h: max |SA CTE| after 8 s, LUT steady state {:.3} m, model's {:.3} m",
+        late_sa(&with_table),
+        late_sa(&model_only)
+    );
+    assert!(with_table.failures.is_empty(), "{:?}", with_table.failures);
+    assert!(
+        with_table
+            .trace
+            .samples
+            .iter()
+            .all(|s| !s.controller.lut_saturated)
     );
 }

@@ -40,13 +40,15 @@ pub fn combination_on_plane(speed_mps: f64) -> truckbench::vehicle::Plant {
     Plant::new(&combination(), ground, start, &PlantConfig::default()).unwrap()
 }
 
-/// A closed-loop run on the rapier plant around the R 200 m half circle at 60 km/h, 15 s.
+/// A closed-loop run on the rapier plant around the R 200 m half circle at 60 km/h, 15 s (with
+/// the vehicle's curvature-to-steer table when `lut`).
 pub fn half_circle_run(
     vehicle: &str,
     controller: serde_json::Value,
     initial_offset_m: f64,
+    lut: bool,
 ) -> truckbench::sim::RunOutput {
-    let v = serde_json::json!({
+    let mut v = serde_json::json!({
         "name": "half_circle",
         "road": concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/half_circle_r200.json"),
         "vehicle": format!("vehicles/{vehicle}.json"),
@@ -55,6 +57,9 @@ pub fn half_circle_run(
         "initial_offset_m": initial_offset_m,
         "duration_s": 15.0
     });
+    if lut {
+        v["lut"] = format!("vehicles/{vehicle}.lut.json").into();
+    }
     let scn: truckbench::sim::Scenario = serde_json::from_value(v).unwrap();
     truckbench::sim::run(
         &truckbench::sim::Prepared::new(&scn).unwrap(),
