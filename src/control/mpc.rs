@@ -48,6 +48,7 @@ use super::{
     LateralController, Observation, SteerLimits, TrackingPoint, invalid, non_negative,
 };
 use crate::road::Projection;
+use crate::units::G_MPS2;
 
 /// The prediction horizon.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -643,6 +644,10 @@ struct GridPoint {
     problem: MpcProblem,
 }
 
+/// The speed the kinematic part of the steady state is taken at (its slip part is K·v²·κ,
+/// 1e-5 of the kinematic part here).
+const KINEMATIC_SPEED_MPS: f64 = 0.1;
+
 /// The MPC controller.
 pub struct Mpc {
     cfg: MpcConfig,
@@ -666,6 +671,7 @@ pub struct Mpc {
     z: Vec<f64>,
     z_next: Vec<f64>,
     sigma: Vec<f64>,
+    kinematic: Vec<f64>,
     core: Core,
 }
 
@@ -727,6 +733,7 @@ impl Mpc {
             z: vec![0.0; n],
             z_next: vec![0.0; n],
             sigma: vec![0.0; channels.len()],
+            kinematic: cfg.steady_state_per_curvature(KINEMATIC_SPEED_MPS)?,
             channels,
             core: Core::new(cfg.limits),
             cfg,
@@ -746,20 +753,32 @@ impl Mpc {
         }
     }
 
-    /// The steady-state channel values (heading error, steer, articulation) on a path of
-    /// curvature κ, and whether the table saturated.
-    fn steady_at(&self, speed_mps: f64, curvature_1pm: f64, out: &mut [f64]) -> bool {
-        for (o, s) in out.iter_mut().zip(&self.sigma) {
-            *o = s * curvature_1pm;
+    /// The steady-state channel values (heading error, steer, articulation) at station `s_m`,
+    /// and whether the table saturated. A steady state is a kinematic part, set by the path
+    /// curvature κ, plus a slip part, set by the lateral force the tyres carry: on a road banked
+    /// by e that is the force of κ_eff = κ − g·e/(√(1 + e²)·v²) (the bank's gravity carries the
+    /// rest), as the clothoid controller's sideslip feed-forward has it.
+    fn steady_at(
+        &self,
+        road: &crate::road::Road,
+        speed_mps: f64,
+        s_m: f64,
+        out: &mut [f64],
+    ) -> bool {
+        let rp = road.eval(s_m.min(road.length_m()));
+        let (kappa, e) = (rp.curvature_1pm, rp.superelevation);
+        let kappa_eff = kappa - G_MPS2 * e / ((1.0 + e * e).sqrt() * speed_mps * speed_mps);
+        for ((o, s), k) in out.iter_mut().zip(&self.sigma).zip(&self.kinematic) {
+            *o = k * kappa + (s - k) * kappa_eff;
         }
         let Some(lut) = &self.lut else {
             return false;
         };
-        let look = lut.steer_for(&self.cg, speed_mps, curvature_1pm);
-        out[1] = look.steer_rad;
+        let look = lut.steer_for(&self.cg, speed_mps, kappa_eff);
+        out[1] = look.steer_rad + self.kinematic[1] * (kappa - kappa_eff);
         // The heading error of a body whose velocity runs along the path is minus its sideslip.
-        if let Some(beta) = lut.steady_sideslip_rad(&self.cg, speed_mps, curvature_1pm) {
-            out[0] = -beta;
+        if let Some(beta) = lut.steady_sideslip_rad(&self.cg, speed_mps, kappa_eff) {
+            out[0] = -beta + self.kinematic[0] * (kappa - kappa_eff);
         }
         look.saturated
     }
@@ -803,16 +822,13 @@ impl LateralController for Mpc {
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
         }
-        let kappa_at = |ahead_s: f64| {
-            let s = (pr.s_m + v * ahead_s).min(obs.road.length_m());
-            obs.road.eval_plan(s).curvature_1pm
-        };
+        let station_at = |ahead_s: f64| pr.s_m + v * ahead_s;
         for (i, s) in self.sigma.iter_mut().enumerate() {
             *s = (1.0 - t) * self.grid[lo].sigma[i] + t * self.grid[hi].sigma[i];
         }
         let nc = self.channels.len();
         let (mut prev, mut next) = ([0.0; MAX_CHANNELS], [0.0; MAX_CHANNELS]);
-        let mut saturated = self.steady_at(design_v, kappa_at(0.0), &mut prev[..nc]);
+        let mut saturated = self.steady_at(obs.road, design_v, pr.s_m, &mut prev[..nc]);
         self.measure(obs, &pr, &prev[..nc]);
         // Over the delay, with the commands in flight (oldest first).
         let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
@@ -820,8 +836,9 @@ impl LateralController for Mpc {
         for i in 0..delay {
             let du = self.history_rad[delay - 1 - i] - self.history_rad[delay - i];
             saturated |= self.steady_at(
+                obs.road,
                 design_v,
-                kappa_at((i + 1) as f64 * CONTROL_PERIOD_S),
+                station_at((i + 1) as f64 * CONTROL_PERIOD_S),
                 &mut next[..nc],
             );
             let z = &self.z;
@@ -848,8 +865,8 @@ impl LateralController for Mpc {
         let delay_s = delay as f64 * CONTROL_PERIOD_S;
         let points = self.cfg.horizon.steps + 1;
         for j in 0..points {
-            let kappa = kappa_at(delay_s + j as f64 * self.cfg.horizon.step_s);
-            saturated |= self.steady_at(design_v, kappa, &mut next[..nc]);
+            let s_m = station_at(delay_s + j as f64 * self.cfg.horizon.step_s);
+            saturated |= self.steady_at(obs.road, design_v, s_m, &mut next[..nc]);
             for (c, x) in next[..nc].iter().enumerate() {
                 self.steady[c * points + j] = *x;
             }
@@ -872,7 +889,11 @@ impl LateralController for Mpc {
             }
         };
         let it = &mut self.core.internals;
-        it.curvature_cmd_1pm = Some(kappa_at(delay_s));
+        it.curvature_cmd_1pm = Some(
+            obs.road
+                .eval_plan(station_at(delay_s).min(obs.road.length_m()))
+                .curvature_1pm,
+        );
         it.lookahead_m =
             Some(v * (delay_s + self.cfg.horizon.steps as f64 * self.cfg.horizon.step_s));
         it.solver_failure = failure;

@@ -414,3 +414,55 @@ fn lut_steady_state_needs_the_table_and_holds_the_semitrailer_circle() {
             .all(|s| !s.controller.lut_saturated)
     );
 }
+
+/// On a banked curve the bank's gravity carries part of the lateral force, so the steady steer
+/// and sideslip are those of a smaller curvature κ − g·e/v² (plus the kinematic part of the
+/// whole κ): the MPC tracks the banked R 200 m circle as well as the flat one.
+#[test]
+fn mpc_steady_state_accounts_for_the_bank_of_the_road() {
+    let flat_text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/half_circle_r200.json"
+    ))
+    .unwrap();
+    let mut banked: serde_json::Value = serde_json::from_str(&flat_text).unwrap();
+    // 6 % towards the inside of the left-hand arc: g·e ≈ 0.59 of the 1.39 m/s² at 60 km/h.
+    banked["superelevation"] = 0.06.into();
+    banked["name"] = "half_circle_r200_banked".into();
+    let dir = std::env::temp_dir().join(format!("truckbench_mpc_bank_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("banked.json");
+    std::fs::write(&path, banked.to_string()).unwrap();
+    let run_on = |road: &str| {
+        let scn: truckbench::sim::Scenario = serde_json::from_value(serde_json::json!({
+            "name": "bank",
+            "road": road,
+            "vehicle": "vehicles/tractor_4x2.json",
+            "controller": { "type": "mpc", "model": model("tractor_4x2") },
+            "speed": { "type": "constant", "kmh": 60 },
+            "duration_s": 15.0
+        }))
+        .unwrap();
+        let out = truckbench::sim::run(
+            &truckbench::sim::Prepared::new(&scn).unwrap(),
+            &std::sync::atomic::AtomicBool::new(false),
+        )
+        .unwrap();
+        out.trace
+            .samples
+            .iter()
+            .filter(|s| s.time_s > 10.0)
+            .map(|s| s.cte_tracking_m.abs())
+            .fold(0.0, f64::max)
+    };
+    let flat = run_on(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/half_circle_r200.json"
+    ));
+    let bank = run_on(path.to_str().unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+    println!(
+        "MPC, tractor, R 200 m at 60 km/h, max |CG CTE| after 10 s: flat {flat:.3} m, 6 % bank {bank:.3} m"
+    );
+    assert!(bank < flat + 0.02, "banked {bank} m, flat {flat} m");
+}
