@@ -166,7 +166,7 @@ impl SingleTrackModel {
 }
 
 /// Delay chains longer than this (0.5 s) are refused: the model would be mostly delay.
-pub(super) const MAX_DELAY_STEPS: usize = 50;
+const MAX_DELAY_STEPS: usize = 50;
 
 /// Diagonal LQR weights per control step. Units make each term dimensionless; defaults from
 /// the paper-road tuning (README, "Baselines").
@@ -550,15 +550,7 @@ impl Lqr {
 
     /// Gain row at a speed, linear between design speeds, clamped outside.
     fn gain(&self, speed_mps: f64, out: &mut [f64]) {
-        let sp = &self.speeds_mps;
-        let i = sp.partition_point(|&s| s <= speed_mps);
-        let (lo, hi, t) = if i == 0 {
-            (0, 0, 0.0)
-        } else if i >= sp.len() {
-            (sp.len() - 1, sp.len() - 1, 0.0)
-        } else {
-            (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
-        };
+        let (lo, hi, t) = bracket(&self.speeds_mps, speed_mps);
         for (j, o) in out.iter_mut().enumerate() {
             *o = self.gains[lo][j] * (1.0 - t) + self.gains[hi][j] * t;
         }
@@ -577,6 +569,20 @@ impl Lqr {
             })
             .sum();
         sum / PREVIEW_SAMPLES as f64
+    }
+}
+
+/// The design speeds either side of `speed_mps` and the blend weight of the upper one; clamped
+/// to the end speeds outside the grid.
+pub(super) fn bracket(speeds_mps: &[f64], speed_mps: f64) -> (usize, usize, f64) {
+    let sp = speeds_mps;
+    let i = sp.partition_point(|&s| s <= speed_mps);
+    if i == 0 {
+        (0, 0, 0.0)
+    } else if i >= sp.len() {
+        (sp.len() - 1, sp.len() - 1, 0.0)
+    } else {
+        (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
     }
 }
 

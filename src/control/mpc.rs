@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 
 use super::articulated::{self, TrailerModel};
 use super::baselines::Core;
-use super::lqr::{self, LqrDesign, LqrWeights, MAX_DELAY_STEPS, SingleTrackModel, SpeedSchedule};
+use super::lqr::{self, LqrDesign, LqrWeights, SingleTrackModel, SpeedSchedule};
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, CurvatureToSteer,
     LateralController, Observation, SteerLimits, TrackingPoint, invalid, non_negative,
@@ -478,11 +478,6 @@ impl MpcProblem {
         self.add_linear_term(z0, steady, u_prev, 1.0, &mut q);
         q
     }
-
-    /// The unconstrained optimum of this problem for `q`.
-    pub fn unconstrained(&self, q: &[f64]) -> Option<Vec<f64>> {
-        unconstrained_optimum(&self.h, q)
-    }
 }
 
 /// −H⁻¹q; `None` if H is not positive definite.
@@ -520,7 +515,8 @@ impl MpcQp {
             rowval.extend(0..=j);
             colptr.push(rowval.len());
         }
-        let p_values = upper_triangle(h);
+        let mut p_values = vec![0.0; steps * (steps + 1) / 2];
+        fill_upper_triangle(h, &mut p_values);
         let p = CscMatrix::new(steps, steps, colptr, rowval, p_values.clone());
         // Rows: u ≤ δ_max, −u ≤ δ_max, u_j − u_{j−1} ≤ Δ_j, −(u_j − u_{j−1}) ≤ Δ_j.
         let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
@@ -579,13 +575,7 @@ impl MpcQp {
         u_prev: f64,
     ) -> Result<&[f64], SolverStatus> {
         let n = self.steps;
-        let mut k = 0;
-        for j in 0..n {
-            for i in 0..=j {
-                self.p_values[k] = h[(i, j)];
-                k += 1;
-            }
-        }
+        fill_upper_triangle(h, &mut self.p_values);
         self.q.copy_from_slice(q);
         self.b[2 * n] = self.max_move_rad[0] + u_prev;
         self.b[3 * n] = self.max_move_rad[0] - u_prev;
@@ -610,11 +600,13 @@ impl MpcQp {
     }
 }
 
-fn upper_triangle(h: &DMatrix<f64>) -> Vec<f64> {
+/// H's upper triangle, column by column: the order of P's CSC values.
+fn fill_upper_triangle(h: &DMatrix<f64>, out: &mut [f64]) {
     let n = h.nrows();
-    (0..n)
-        .flat_map(|j| (0..=j).map(move |i| h[(i, j)]))
-        .collect()
+    let cells = (0..n).flat_map(|j| (0..=j).map(move |i| (i, j)));
+    for (o, ij) in out.iter_mut().zip(cells) {
+        *o = h[ij];
+    }
 }
 
 /// A solver status as written in events.
@@ -717,7 +709,6 @@ impl Mpc {
             cfg.max_iterations,
         )?;
         let delay = cfg.model.delay_steps();
-        debug_assert!(delay <= MAX_DELAY_STEPS);
         let (n, channels) = (cfg.states(), cfg.channels());
         Ok(Self {
             speeds_mps,
@@ -738,19 +729,6 @@ impl Mpc {
             core: Core::new(cfg.limits),
             cfg,
         })
-    }
-
-    /// Grid neighbours and the blend weight of the upper one, clamped outside the grid.
-    fn bracket(&self, speed_mps: f64) -> (usize, usize, f64) {
-        let sp = &self.speeds_mps;
-        let i = sp.partition_point(|&s| s <= speed_mps);
-        if i == 0 {
-            (0, 0, 0.0)
-        } else if i >= sp.len() {
-            (sp.len() - 1, sp.len() - 1, 0.0)
-        } else {
-            (i - 1, i, (speed_mps - sp[i - 1]) / (sp[i] - sp[i - 1]))
-        }
     }
 
     /// The steady-state channel values (heading error, steer, articulation) at station `s_m`,
@@ -818,7 +796,7 @@ impl LateralController for Mpc {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let v = obs.speed_mps.abs();
         let design_v = v.max(self.cfg.schedule.min_speed_mps);
-        let (lo, hi, t) = self.bracket(v);
+        let (lo, hi, t) = lqr::bracket(&self.speeds_mps, v);
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
         }

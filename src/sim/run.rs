@@ -773,8 +773,9 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             }
             self.saturated[i] = flag;
         }
-        if internals.solver_failure.is_some() && internals.solver_failure != self.solver_failure {
-            let status = internals.solver_failure.unwrap_or_default();
+        if let Some(status) = internals.solver_failure
+            && internals.solver_failure != self.solver_failure
+        {
             self.events.push(Event {
                 time_s: tick.time_s,
                 station_m: tick.station_m,
