@@ -11,7 +11,7 @@ const DATA: [(&str, &[&str]); 3] = [
     ("roads", &["csv", "json"]),
     ("vehicles", &["json"]),
 ];
-const DATA_FILES: [&str; 1] = ["published.json"];
+const DATA_FILES: [&str; 2] = ["published.json", "tuning.json"];
 
 fn main() {
     let root = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("set by cargo"));

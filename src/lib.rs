@@ -17,5 +17,6 @@ pub mod road;
 pub mod runner;
 pub mod sim;
 pub mod timestep;
+pub mod tune;
 pub mod units;
 pub mod vehicle;

@@ -125,6 +125,33 @@ enum Command {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Rerun a controller's tuning protocol (docs/tuning.md): coordinate descent over its
+    /// declared grids on the tuning suite, the table of every candidate, the result against the
+    /// shipped defaults.
+    Tune {
+        /// The protocol's search to run: clothoid, pure_pursuit, adaptive_pure_pursuit,
+        /// stanley, lqr, mpc (the `searches` of the protocol file).
+        #[arg(long)]
+        controller: String,
+        /// Protocol file (default: tuning.json in the data directory).
+        #[arg(long, value_name = "FILE")]
+        protocol: Option<PathBuf>,
+        /// Output directory (default results/tune/<controller>/): round-NN/ per round, tune.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Parallel runs (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Exit with failure when the result is not the shipped defaults.
+        #[arg(long)]
+        check: bool,
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+        /// Hide the progress bars.
+        #[arg(long)]
+        no_progress: bool,
+    },
     /// Curvature-to-steer lookup tables per tracking point (steady-state runs on the flat pad).
     Lut {
         #[command(subcommand)]
@@ -447,6 +474,35 @@ fn main() -> Result<ExitCode> {
                 print!("{}", report.table());
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Tune {
+            controller,
+            protocol,
+            out,
+            jobs: j,
+            check,
+            json,
+            no_progress,
+        } => {
+            use truckbench::tune;
+            let (protocol, origin) = tune::Protocol::load(protocol.as_deref())?;
+            let tuning = tune::Tuning::new(&protocol, &origin, &controller)?;
+            let opts = tune::TuneOptions {
+                out_dir: out.unwrap_or_else(|| PathBuf::from("results/tune").join(&controller)),
+                jobs: jobs(j),
+                progress: !no_progress,
+            };
+            let report = tuning.run(&opts, &interrupt_flag(), |line| eprintln!("{line}"))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.table());
+            }
+            Ok(if check && !report.matches_shipped() {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            })
         }
         Command::Lut {
             command:

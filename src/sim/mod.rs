@@ -17,8 +17,8 @@ pub use run::{
     run, run_with_progress,
 };
 pub use scenario::{
-    ControllerVariant, DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, Sweep, SweepPoint,
-    check_file_name, resolve_path, suites_dir,
+    ControllerVariant, DEFAULT_COURSE_FILTER_S, ReportSpec, Scenario, Suite, SuiteSource, Sweep,
+    SweepPoint, check_file_name, resolve_path, suites_dir,
 };
 pub use trace::{
     BodyBoxes, Box3, CornerOnPath, Event, EventKind, Pose, Trace, TraceSample, WheelSample,

@@ -228,9 +228,19 @@ pub fn resolve_path(base: &Path, p: &str) -> PathBuf {
     }
 }
 
-impl Suite {
-    /// Load a shipped suite by name (`paper`, `controllers`, `quick`) or a suite file by path.
-    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+/// A suite file's text before parsing, for tools that rewrite a suite before running it
+/// (`truckbench tune` puts its candidates in).
+pub struct SuiteSource {
+    pub text: String,
+    /// The file, for errors.
+    pub path: PathBuf,
+    /// Where the suite's relative paths resolve: the data directory for a shipped suite.
+    pub base_dir: PathBuf,
+}
+
+impl SuiteSource {
+    /// A shipped suite by name (`paper`, `controllers`, `quick`) or a suite file by path.
+    pub fn read(name_or_path: &str) -> Result<Self, SimError> {
         let suites = suites_dir()?;
         let shipped = suites.join(format!("{name_or_path}.json"));
         let path = if shipped.exists() {
@@ -267,7 +277,19 @@ impl Suite {
         } else {
             path.parent().map(Path::to_path_buf).unwrap_or_default()
         };
-        Self::parse(&text, &path, &base)
+        Ok(Self {
+            text,
+            path,
+            base_dir: base,
+        })
+    }
+}
+
+impl Suite {
+    /// Load a shipped suite by name (`paper`, `controllers`, `quick`) or a suite file by path.
+    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+        let src = SuiteSource::read(name_or_path)?;
+        Self::parse(&src.text, &src.path, &src.base_dir)
     }
 
     /// Parse suite text; `origin` names the file in errors, relative paths in it resolve

@@ -63,6 +63,7 @@ mod suite_determinism;
 mod suite_failures;
 mod timestep_study;
 mod trace_export;
+mod tune_protocol;
 mod vehicle_circles;
 mod vehicle_longitudinal;
 mod vehicle_offtracking;
