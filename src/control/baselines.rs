@@ -1,7 +1,7 @@
 //! Baseline controllers (docs/design/controller.md §12): pure pursuit with a speed-scheduled
 //! lookahead and Autoware-style adaptive pure pursuit at the rear axle, Stanley with Hoffmann et
 //! al.'s high-speed damping terms at the steer axle. Same localisation and output saturations as
-//! the clothoid controller. Defaults from the paper roads at paper speeds (README, "Baselines").
+//! the clothoid controller. Defaults from the tuning protocol (docs/tuning.md).
 
 use std::sync::Arc;
 
@@ -22,11 +22,12 @@ use crate::road::{Localiser, Projection};
 #[serde(deny_unknown_fields, default)]
 pub struct PurePursuitConfig {
     /// L_min, 6 m: the floor at low speed (the former fixed 12 m leaves the lane within 13 s at
-    /// 25 m/s).
+    /// 25 m/s); the tuning protocol (docs/tuning.md) keeps its start, as 3–12 m all score the
+    /// same on the tuning set (T_p·v, 14.6 m at its lowest speed of 35 km/h, is above them all).
     pub lookahead_m: f64,
-    /// T_p, 1.5 s: preview time, 37 m at 25 m/s; from the paper-road tuning (README,
-    /// "Baselines"): 1.0 s oscillates out of the lane on I-5 and 1.2 s leaves it on I-84 with
-    /// the tractor; 1.5 s holds I-84 but cuts the I-5 curves. 0 fixes the lookahead. Through
+    /// T_p, 1.5 s: preview time, 37 m at 25 m/s; from the tuning protocol (docs/tuning.md).
+    /// On the paper roads 1.0 s oscillates out of the lane on I-5 and 1.2 s leaves it on I-84
+    /// with the tractor; 1.5 s holds I-84 but cuts the I-5 curves. 0 fixes the lookahead. Through
     /// the vehicle's LUT (`curvature_map` lut) the steer no longer misses the tyres' slip and
     /// 1.2 s holds all four paper runs (steer-axle RMS I-5 0.12–0.14 m, I-84 0.075–0.092 m;
     /// kinematic at 1.5 s: I-5 0.21–0.25 m, out of the lane).
@@ -65,19 +66,22 @@ impl PurePursuitConfig {
 
 /// Autoware-style adaptive pure pursuit: the `autoware_pure_pursuit` lookahead law and its
 /// curvature and error terms (docs/design/controller.md §12), with the speed gain and bounds
-/// retuned for a truck at highway speed (README, "Baselines").
+/// retuned for a truck at highway speed by the tuning protocol (docs/tuning.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptivePurePursuitConfig {
-    /// k_v, 1.5 s (Autoware: 2.4 s, which with its 15 m L_max leaves the lane at 25 m/s).
+    /// k_v, 1.5 s from the tuning protocol (docs/tuning.md; Autoware: 2.4 s, which with its
+    /// 15 m L_max leaves the lane at 25 m/s).
     pub k_v_s: f64,
     /// k_e, 3.6 (Autoware; lookahead grows with CTE, Autoware's convention).
     pub k_e: f64,
-    /// k_κ, 120 m² (Autoware).
+    /// k_κ, 480 m² from the tuning protocol (docs/tuning.md; Autoware: 120 m², the search's
+    /// start; the grid's top, and within 0.2 % of J at 240 m²).
     pub k_kappa_m2: f64,
     /// CTE above which the k_e term is added, 0.5 m (Autoware).
     pub e_threshold_m: f64,
-    /// L_min, 6 m (Autoware: 4.35 m).
+    /// L_min, 12 m from the tuning protocol (docs/tuning.md; Autoware: 4.35 m). It binds only
+    /// below 8 m/s at k_v = 1.5 s, or on tight curves through k_κ.
     pub min_lookahead_m: f64,
     /// L_max, 60 m (Autoware: 15 m); above T_p·v at every paper speed.
     pub max_lookahead_m: f64,
@@ -92,9 +96,9 @@ impl Default for AdaptivePurePursuitConfig {
         Self {
             k_v_s: 1.5,
             k_e: 3.6,
-            k_kappa_m2: 120.0,
+            k_kappa_m2: 480.0,
             e_threshold_m: 0.5,
-            min_lookahead_m: 6.0,
+            min_lookahead_m: 12.0,
             max_lookahead_m: 60.0,
             curvature_map: CurvatureMapConfig::Kinematic,
             limits: SteerLimits::default(),
@@ -141,16 +145,19 @@ impl AdaptivePurePursuitConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StanleyConfig {
-    /// k, 2 1/s from the paper-road tuning (README, "Baselines"); PythonRobotics'
-    /// `stanley_controller.py` uses 0.5, which leaves a steady offset of up to 0.8 m on I-5.
+    /// k, 3 1/s from the tuning protocol (docs/tuning.md; grid 0.5–8 from PythonRobotics'
+    /// `stanley_controller.py` 0.5, which leaves a steady offset of up to 0.8 m on I-5).
     pub k_per_s: f64,
     /// k_s softening speed, 1 m/s (docs/design/controller.md §12 [ENG]).
     pub k_s_mps: f64,
-    /// k_yaw, 1 s: yaw-rate damping gain in rad per rad/s (Hoffmann's k_d,yaw with our sign:
-    /// it opposes yaw rate in excess of the path's); from the paper-road tuning (README).
+    /// k_yaw, 0.25 s: yaw-rate damping gain in rad per rad/s (Hoffmann's k_d,yaw with our
+    /// sign: it opposes yaw rate in excess of the path's); from the tuning protocol
+    /// (docs/tuning.md).
     pub k_yaw_s: f64,
-    /// k_d, 0.5: steer-delay damping gain on the measured steer change over one control step
-    /// (Hoffmann's k_d,steer; dimensionless); from the paper-road tuning (README).
+    /// k_d: steer-delay damping gain on the measured steer change over one control step
+    /// (Hoffmann's k_d,steer; dimensionless). 0 from the tuning protocol (docs/tuning.md): on
+    /// the tuning set every k_d of 0–1 scores within 0.2 % of the others at the tuned k and
+    /// k_yaw, 0 the lowest.
     pub k_steer_damping: f64,
     pub limits: SteerLimits,
 }
@@ -158,10 +165,10 @@ pub struct StanleyConfig {
 impl Default for StanleyConfig {
     fn default() -> Self {
         Self {
-            k_per_s: 2.0,
+            k_per_s: 3.0,
             k_s_mps: 1.0,
-            k_yaw_s: 1.0,
-            k_steer_damping: 0.5,
+            k_yaw_s: 0.25,
+            k_steer_damping: 0.0,
             limits: SteerLimits::default(),
         }
     }

@@ -123,7 +123,7 @@ fn is_default_sideslip_rate_share(share: &f64) -> bool {
 const PLAN_POINTS_RESERVED: usize = 512;
 
 /// See [`ClothoidConfig::correction_lookahead_factor`].
-const DEFAULT_CORRECTION_LOOKAHEAD_FACTOR: f64 = 4.0;
+const DEFAULT_CORRECTION_LOOKAHEAD_FACTOR: f64 = 8.0;
 
 fn is_default_correction_lookahead_factor(k: &f64) -> bool {
     *k == DEFAULT_CORRECTION_LOOKAHEAD_FACTOR
@@ -377,7 +377,8 @@ pub struct ClothoidConfig {
     /// gives 1.6 s 4 runs out, 1.8 s 2 out, 2.0 s +0.04 m, 2.2 s +0.15 m, **2.3 s +0.20 m**,
     /// 2.4 s +0.17 m, 2.6 s +0.10 m, 2.8 s +0.04 m, and the shipped suites use 2.3 s.
     pub min_lookahead_time_s: f64,
-    /// Correction lookahead factor k, default 4 [measured], 0 = off: shift the range up, like
+    /// Correction lookahead factor k, default 8 from the tuning protocol (docs/tuning.md; the
+    /// top of its grid), 0 = off: shift the range up, like
     /// the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the CTE e
     /// and `clothoid_limits.correction_lat_accel_mps2`. An R1 correction of e over S asks
     /// a_y ≈ 2·e·v²/S², so k = 2 is the length whose correction just fits the budget and a
@@ -393,7 +394,8 @@ pub struct ClothoidConfig {
     /// 68 / 39 / 23 %, k = 4 53 / 28 / 15 % (settling 8.6 s from 2 m), k = 6 43 / 22 / 11 %
     /// (9.5 s). With the lead off (the default) and k = 4: 57 / 31 / 16 %, settling 8.3 s. The
     /// 0.5 m cases are mostly the heading error, which the course filter lags. k = 6 takes
-    /// ISO 3888-1 at 35 km/h out of its cones (lead on); k = 4 keeps 0.048 m to them (lead off).
+    /// ISO 3888-1 at 35 km/h out of its cones (lead on); k = 4 keeps 0.048 m to them (lead off),
+    /// and the tuned k = 8 with 0.2 s of latency compensation 0.068 m (semitrailer).
     #[serde(skip_serializing_if = "is_default_correction_lookahead_factor")]
     pub correction_lookahead_factor: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
@@ -406,7 +408,8 @@ pub struct ClothoidConfig {
     /// 0.05 rad: 0 s diverges (rolls over), 0.15 s overshoot 1.3 m, 0.25–0.35 s 0.57–0.71 m
     /// and settles (|CTE| < 0.05 m) in 8.5–8.9 s; on the 400 m circle at 80 km/h (tight
     /// class, 6–7 m) 0.25 s is free of rate saturation, 0.35 s rings at the rate limit
-    /// (steer-rate RMS 0.30 rad/s). Default 0.25 s.
+    /// (steer-rate RMS 0.30 rad/s). Default 0.2 s from the tuning protocol (docs/tuning.md),
+    /// which the 0.1 s observation latency of its tuning set keeps off the grid's 0.1 s end.
     pub latency_compensation_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
@@ -434,7 +437,7 @@ impl Default for ClothoidConfig {
             preview_s: 0.2,
             min_lookahead_time_s: 0.0,
             correction_lookahead_factor: DEFAULT_CORRECTION_LOOKAHEAD_FACTOR,
-            latency_compensation_s: 0.25,
+            latency_compensation_s: 0.2,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
             tangential_check: TangentialCheckConfig::default(),
