@@ -492,7 +492,13 @@ fn main() -> Result<ExitCode> {
                 jobs: jobs(j),
                 progress: !no_progress,
             };
-            let report = tuning.run(&opts, &interrupt_flag(), |line| eprintln!("{line}"))?;
+            let report = match tuning.run(&opts, &interrupt_flag(), |line| eprintln!("{line}")) {
+                Err(e @ tune::TuneError::Interrupted(_)) => {
+                    eprintln!("{e}");
+                    return Ok(ExitCode::from(130));
+                }
+                other => other?,
+            };
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {

@@ -168,8 +168,10 @@ impl SingleTrackModel {
 /// Delay chains longer than this (0.5 s) are refused: the model would be mostly delay.
 const MAX_DELAY_STEPS: usize = 50;
 
-/// Diagonal LQR weights per control step. Units make each term dimensionless; defaults from
-/// the paper-road tuning (README, "Baselines").
+/// Diagonal LQR weights per control step. Units make each term dimensionless. The LQR's
+/// defaults: lateral, heading and steer-rate weights from the tuning protocol
+/// (docs/tuning.md; the steer-rate weight was 10), the others engineering values [ENG]. The
+/// MPC has its own ([`LqrWeights::mpc`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LqrWeights {
@@ -195,7 +197,20 @@ impl Default for LqrWeights {
             heading_per_rad2: 10.0,
             heading_rate_s2_per_rad2: 1.0,
             steer_per_rad2: 1.0,
-            steer_rate_s2_per_rad2: 10.0,
+            steer_rate_s2_per_rad2: 2.5,
+        }
+    }
+}
+
+impl LqrWeights {
+    /// The MPC's defaults: its lateral, heading and steer-rate weights from the tuning protocol
+    /// (docs/tuning.md; they were the LQR's 1 / 10 / 10), the others the LQR's.
+    pub fn mpc() -> Self {
+        Self {
+            lateral_per_m2: 2.0,
+            heading_per_rad2: 2.5,
+            steer_rate_s2_per_rad2: 20.0,
+            ..Self::default()
         }
     }
 }

@@ -107,8 +107,9 @@ pub struct MpcConfig {
     /// The vehicle's linear model, as for the LQR (a suite scenario may leave it out: the suite
     /// loader fills in its vehicle file's).
     pub model: SingleTrackModel,
-    /// Stage weights per control period, the LQR's (and its defaults).
-    #[serde(default)]
+    /// Stage weights per control period, as the LQR's; defaults [`LqrWeights::mpc`], and a
+    /// partial `weights` object keeps them for the fields it leaves out.
+    #[serde(default = "LqrWeights::mpc", deserialize_with = "mpc_weights")]
     pub weights: LqrWeights,
     #[serde(default)]
     pub horizon: MpcHorizon,
@@ -191,6 +192,18 @@ impl TrailerWeights {
 
 fn default_max_iterations() -> u32 {
     50
+}
+
+/// `weights` over the MPC's defaults, not the LQR's (serde's struct default would take those).
+fn mpc_weights<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LqrWeights, D::Error> {
+    use serde::de::Error;
+    let given = serde_json::Value::deserialize(d)?;
+    let mut merged = serde_json::to_value(LqrWeights::mpc()).map_err(D::Error::custom)?;
+    match (merged.as_object_mut(), given) {
+        (Some(base), serde_json::Value::Object(over)) => base.extend(over),
+        (_, other) => merged = other,
+    }
+    serde_json::from_value(merged).map_err(D::Error::custom)
 }
 
 impl MpcConfig {

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use truckbench::control::{
-    ControllerConfig, MpcConfig, MpcProblem, MpcQp, SingleTrackModel, lqr_gain,
+    ControllerConfig, LqrWeights, MpcConfig, MpcProblem, MpcQp, SingleTrackModel, lqr_gain,
     unconstrained_optimum,
 };
 use truckbench::sim::EventKind;
@@ -465,4 +465,30 @@ fn mpc_steady_state_accounts_for_the_bank_of_the_road() {
         "MPC, tractor, R 200 m at 60 km/h, max |CG CTE| after 10 s: flat {flat:.3} m, 6 % bank {bank:.3} m"
     );
     assert!(bank < flat + 0.02, "banked {bank} m, flat {flat} m");
+}
+
+#[test]
+fn a_partial_weights_object_keeps_the_mpc_defaults_for_the_fields_it_leaves_out() {
+    let mut v = serde_json::json!({ "model": model("tractor_4x2") });
+    let full: MpcConfig = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(full.weights, LqrWeights::mpc());
+    assert_ne!(
+        LqrWeights::mpc(),
+        LqrWeights::default(),
+        "the MPC has its own tuning"
+    );
+    v["weights"] = serde_json::json!({ "lateral_per_m2": 7.0 });
+    let partial: MpcConfig = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(
+        partial.weights,
+        LqrWeights {
+            lateral_per_m2: 7.0,
+            ..LqrWeights::mpc()
+        }
+    );
+    v["weights"] = serde_json::json!({ "lateral": 7.0 });
+    let err = serde_json::from_value::<MpcConfig>(v)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("unknown field `lateral`"), "{err}");
 }
