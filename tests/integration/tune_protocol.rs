@@ -217,3 +217,17 @@ fn protocol_errors_name_the_search_and_the_field() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn tune_refuses_an_unknown_controller_and_a_missing_protocol_naming_them() {
+    crate::cli::truckbench(&["tune", "--controller", "nope"]).assert_refused(
+        "unknown search",
+        &["no search for controller 'nope'", "stanley", "tuning.json"],
+    );
+    let dir = scratch("cli");
+    let missing = dir.join("absent.json");
+    let missing = missing.to_str().unwrap();
+    crate::cli::truckbench(&["tune", "--controller", "stanley", "--protocol", missing])
+        .assert_refused("missing protocol", &["cannot read", "absent.json"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
