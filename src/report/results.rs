@@ -19,21 +19,23 @@ use crate::sim::{Event, Scenario};
 /// 4: a clothoid config leaves out its defaults `heading` (`steady_sideslip`; before,
 /// `observed`) and `correction_lookahead_factor` (4; before, 0: off), and its lead filter is
 /// off by default (older configs write `lead` out in full).
-pub const SCHEMA_VERSION: u32 = 4;
+/// 5: the clothoid's left-out `correction_lookahead_factor` is 8, the tuning protocol's (before, 4).
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
 /// untyped JSON, schema 3 left out the clothoid defaults of its day; both are read as they
 /// meant, so shards of an older build still merge.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 3] = [2, 3, SCHEMA_VERSION];
+pub const READABLE_SCHEMA_VERSIONS: [u32; 4] = [2, 3, 4, SCHEMA_VERSION];
 
 /// The schema from which a clothoid config's left-out `heading` and
 /// `correction_lookahead_factor` mean today's defaults.
-const CLOTHOID_DEFAULTS_SINCE: u32 = 4;
+const CLOTHOID_DEFAULTS_SINCE: u32 = 5;
 
-/// Before schema 4 a clothoid config without `heading` ran with the observed heading and one
-/// without `correction_lookahead_factor` without the correction lookahead: say so, since the
-/// defaults changed.
-fn name_the_old_defaults(results: &mut Value) {
+/// A clothoid config of an older schema without `heading` or `correction_lookahead_factor` ran
+/// with that schema's defaults, not today's: before schema 4 the observed heading and no
+/// correction lookahead, in schema 4 a factor of 4. Say so.
+fn name_the_old_defaults(results: &mut Value, schema: u32) {
+    let old_factor = if schema < 4 { 0.0 } else { 4.0 };
     let Some(runs) = results.get_mut("runs").and_then(Value::as_array_mut) else {
         return;
     };
@@ -45,9 +47,11 @@ fn name_the_old_defaults(results: &mut Value) {
             continue;
         };
         if ctrl.get("type").and_then(Value::as_str) == Some("clothoid") {
-            ctrl.entry("heading").or_insert_with(|| "observed".into());
+            if schema < 4 {
+                ctrl.entry("heading").or_insert_with(|| "observed".into());
+            }
             ctrl.entry("correction_lookahead_factor")
-                .or_insert_with(|| 0.0.into());
+                .or_insert_with(|| old_factor.into());
         }
     }
 }
@@ -167,7 +171,7 @@ impl SuiteResults {
             return serde_json::from_str(&text).map_err(parse_err);
         }
         let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;
-        name_the_old_defaults(&mut value);
+        name_the_old_defaults(&mut value, found);
         serde_json::from_value(value).map_err(parse_err)
     }
 

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
-use truckbench::control::{ControllerConfig, HeadingSource};
+use truckbench::control::{ClothoidConfig, ControllerConfig, HeadingSource};
 use truckbench::report::results::{SCHEMA_VERSION, SuiteResults};
 use truckbench::runner::merge_dirs;
 
@@ -82,20 +82,20 @@ fn unreadable_schema_version_is_refused_naming_the_versions_read() {
     std::fs::write(&path, raw.to_string()).unwrap();
     let err = SuiteResults::read(&path).unwrap_err().to_string();
     assert!(
-        err.contains("schema version 1") && err.contains("[2, 3, 4]"),
+        err.contains("schema version 1") && err.contains("[2, 3, 4, 5]"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-fn first_heading(raw: &Value, test: &str) -> HeadingSource {
+fn first_clothoid(raw: &Value, test: &str) -> ClothoidConfig {
     let dir = fresh_dir(test);
     let path = dir.join("results.json");
     std::fs::write(&path, raw.to_string()).unwrap();
     let typed = SuiteResults::read(&path).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     match &typed.runs[0].config.controller {
-        ControllerConfig::Clothoid(c) => c.heading,
+        ControllerConfig::Clothoid(c) => c.clone(),
         other => panic!("fixture run is not clothoid: {other:?}"),
     }
 }
@@ -104,11 +104,25 @@ fn first_heading(raw: &Value, test: &str) -> HeadingSource {
 fn clothoid_run_without_heading_reads_as_observed_before_schema_4_and_as_the_default_after() {
     let mut raw = raw_fixture();
     raw["schema_version"] = 3.into();
-    assert_eq!(first_heading(&raw, "heading3"), HeadingSource::Observed);
+    assert_eq!(
+        first_clothoid(&raw, "heading3").heading,
+        HeadingSource::Observed
+    );
     raw["schema_version"] = 4.into();
     assert_eq!(
-        first_heading(&raw, "heading4"),
+        first_clothoid(&raw, "heading4").heading,
         HeadingSource::SteadySideslip
     );
     assert_eq!(HeadingSource::default(), HeadingSource::SteadySideslip);
+}
+
+#[test]
+fn clothoid_run_without_correction_lookahead_reads_as_the_factor_its_schema_ran_with() {
+    let mut raw = raw_fixture();
+    for (schema, factor) in [(3, 0.0), (4, 4.0), (SCHEMA_VERSION, 8.0)] {
+        raw["schema_version"] = schema.into();
+        let c = first_clothoid(&raw, &format!("factor{schema}"));
+        assert_eq!(c.correction_lookahead_factor, factor, "schema {schema}");
+    }
+    assert_eq!(ClothoidConfig::default().correction_lookahead_factor, 8.0);
 }
