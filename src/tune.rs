@@ -18,7 +18,7 @@ use serde_json::Value;
 use crate::record::RerunMode;
 use crate::report::results::{RunResult, Status};
 use crate::runner::{self, RunOptions, RunnerError};
-use crate::sim::{SimError, Suite, SuiteSource};
+use crate::sim::{SimError, Suite, SuiteSource, merge};
 
 /// The protocol's file in the data directory.
 pub const PROTOCOL_FILE: &str = "tuning.json";
@@ -203,12 +203,12 @@ impl Search {
     }
 
     /// The controller config of one point of the grid (indices into each parameter's values).
-    fn candidate(&self, point: &[usize]) -> Result<Value, String> {
+    fn candidate(&self, point: &[usize]) -> Value {
         let mut c = self.controller.clone();
         for (p, &i) in self.parameters.iter().zip(point) {
-            set_field(&mut c, &p.field, Value::from(p.values[i]))?;
+            merge(&mut c, nested(&p.field, Value::from(p.values[i])));
         }
-        Ok(c)
+        c
     }
 
     /// A candidate's label, which names its runs: `field=value` joined by `_`, the last
@@ -226,21 +226,12 @@ impl Search {
     }
 }
 
-/// Set a dotted field inside `v`, creating objects on the way.
-fn set_field(v: &mut Value, field: &str, value: Value) -> Result<(), String> {
-    let mut cur = v;
-    for k in field.split('.') {
-        if cur.is_null() {
-            *cur = Value::Object(Default::default());
-        }
-        cur = cur
-            .as_object_mut()
-            .ok_or_else(|| format!("'{field}': '{k}' is not inside an object"))?
-            .entry(k.to_string())
-            .or_insert(Value::Null);
-    }
-    *cur = value;
-    Ok(())
+/// `{"a": {"b": value}}` for the dotted field `a.b`: merged over a config, it sets that field
+/// and keeps the rest.
+fn nested(field: &str, value: Value) -> Value {
+    field
+        .rsplit('.')
+        .fold(value, |inner, k| serde_json::json!({ k: inner }))
 }
 
 fn get_field<'a>(v: &'a Value, field: &str) -> Option<&'a Value> {
@@ -432,37 +423,52 @@ pub struct TuneOptions {
     pub progress: bool,
 }
 
-/// The tuning suite with `candidates` in place of its scenarios' controller, parsed.
-fn suite_with(source: &SuiteSource, candidates: &[(String, Value)]) -> Result<Suite, TuneError> {
-    let bad = |message: String| TuneError::Protocol {
-        path: source.path.clone(),
-        message,
-    };
-    let mut v: Value = serde_json::from_str(source.text.trim_start_matches('\u{feff}'))
-        .map_err(|e| bad(format!("suite: {e}")))?;
-    if let Some(list) = v.get("scenarios").and_then(Value::as_array)
-        && let Some(i) = list.iter().position(|s| s.get("controllers").is_some())
-    {
-        return Err(bad(format!(
-            "scenario {i} has its own `controllers` list; a tuning suite's scenarios run the candidates"
-        )));
+/// The tuning suite, read and checked once: its JSON, into which each round puts its
+/// candidates as the `controllers` list of `defaults`.
+struct TuningSuite {
+    value: Value,
+    path: PathBuf,
+    base_dir: PathBuf,
+}
+
+impl TuningSuite {
+    fn read(name_or_path: &str) -> Result<Self, TuneError> {
+        let source = SuiteSource::read(name_or_path)?;
+        // The suite as written must hold, before any candidate goes in.
+        Suite::parse(&source.text, &source.path, &source.base_dir)?;
+        let bad = |message: String| TuneError::Protocol {
+            path: source.path.clone(),
+            message,
+        };
+        let value: Value = serde_json::from_str(source.text.trim_start_matches('\u{feff}'))
+            .map_err(|e| bad(format!("suite: {e}")))?;
+        if let Some(list) = value.get("scenarios").and_then(Value::as_array)
+            && let Some(i) = list.iter().position(|s| s.get("controllers").is_some())
+        {
+            return Err(bad(format!(
+                "scenario {i} has its own `controllers` list; a tuning suite's scenarios run the candidates"
+            )));
+        }
+        Ok(Self {
+            value,
+            path: source.path,
+            base_dir: source.base_dir,
+        })
     }
-    let list: Vec<Value> = candidates
-        .iter()
-        .map(|(label, c)| serde_json::json!({"label": label, "controller": c}))
-        .collect();
-    let obj = v
-        .as_object_mut()
-        .ok_or_else(|| bad("suite: not a JSON object".into()))?;
-    let defaults = obj
-        .entry("defaults")
-        .or_insert_with(|| Value::Object(Default::default()));
-    if defaults.is_null() {
-        *defaults = Value::Object(Default::default());
+
+    /// The suite with `candidates` in place of its scenarios' controller, parsed.
+    fn with(&self, candidates: &[(String, Value)]) -> Result<Suite, TuneError> {
+        let list: Vec<Value> = candidates
+            .iter()
+            .map(|(label, c)| serde_json::json!({"label": label, "controller": c}))
+            .collect();
+        let mut v = self.value.clone();
+        merge(
+            &mut v,
+            serde_json::json!({"defaults": {"controllers": list}}),
+        );
+        Ok(Suite::parse(&v.to_string(), &self.path, &self.base_dir)?)
     }
-    set_field(defaults, "controllers", Value::Array(list)).map_err(bad)?;
-    let text = serde_json::to_string(&v).map_err(|e| bad(e.to_string()))?;
-    Ok(Suite::parse(&text, &source.path, &source.base_dir)?)
 }
 
 /// A search checked and ready to run: every value of every parameter (with the others at
@@ -472,7 +478,7 @@ pub struct Tuning<'a> {
     protocol: &'a Protocol,
     controller: String,
     search: &'a Search,
-    source: SuiteSource,
+    suite: TuningSuite,
     start: Vec<usize>,
     /// The shipped defaults of the tuned fields.
     pub shipped: Vec<f64>,
@@ -499,7 +505,7 @@ impl Evaluated {
 impl<'a> Tuning<'a> {
     pub fn new(protocol: &'a Protocol, origin: &Path, controller: &str) -> Result<Self, TuneError> {
         let search = protocol.search(controller, origin)?;
-        let source = SuiteSource::read(&protocol.suite)?;
+        let suite = TuningSuite::read(&protocol.suite)?;
         let start: Vec<usize> = search
             .parameters
             .iter()
@@ -509,7 +515,7 @@ impl<'a> Tuning<'a> {
             protocol,
             controller: controller.to_string(),
             search,
-            source,
+            suite,
             start,
             shipped: Vec::new(),
             runs_per_candidate: 0,
@@ -531,27 +537,24 @@ impl<'a> Tuning<'a> {
                 .map_err(|e| t.bad(format!("scenario '{}': {e}", s.name)))?;
         }
         t.runs_per_candidate = probe_suite.scenarios.len() / probes.len();
-        t.shipped = shipped_values(&t.source, search).map_err(|m| t.bad(m))?;
+        t.shipped = shipped_values(&t.suite, search).map_err(|m| t.bad(m))?;
         Ok(t)
     }
 
     fn bad(&self, message: String) -> TuneError {
         TuneError::Protocol {
-            path: self.source.path.clone(),
+            path: self.suite.path.clone(),
             message: format!("tuning {}: {message}", self.controller),
         }
     }
 
     /// The tuning suite with one candidate per grid point.
     fn suite_of(&self, points: &[Vec<usize>]) -> Result<Suite, TuneError> {
-        let configs = points
+        let configs: Vec<(String, Value)> = points
             .iter()
-            .map(|pt| {
-                let c = self.search.candidate(pt).map_err(|m| self.bad(m))?;
-                Ok((self.search.label(pt), c))
-            })
-            .collect::<Result<Vec<_>, TuneError>>()?;
-        suite_with(&self.source, &configs).map_err(|e| match e {
+            .map(|pt| (self.search.label(pt), self.search.candidate(pt)))
+            .collect();
+        self.suite.with(&configs).map_err(|e| match e {
             TuneError::Sim(source) => TuneError::Candidates {
                 controller: self.controller.clone(),
                 source,
@@ -716,9 +719,11 @@ impl<'a> Tuning<'a> {
 /// gets it (the type's `Default`, the fixed fields, a filled-in model). A field the config
 /// leaves out at its default (to keep older configs' hashes) is the grid value that makes it
 /// disappear again.
-fn shipped_values(source: &SuiteSource, search: &Search) -> Result<Vec<f64>, String> {
+fn shipped_values(suite: &TuningSuite, search: &Search) -> Result<Vec<f64>, String> {
     let as_run = |c: Value| -> Result<(Value, &'static str), String> {
-        let suite = suite_with(source, &[("shipped".into(), c)]).map_err(|e| e.to_string())?;
+        let suite = suite
+            .with(&[("shipped".into(), c)])
+            .map_err(|e| e.to_string())?;
         let scenario = suite
             .scenarios
             .first()
@@ -738,7 +743,7 @@ fn shipped_values(source: &SuiteSource, search: &Search) -> Result<Vec<f64>, Str
             }
             for &v in &p.values {
                 let mut c = search.controller.clone();
-                set_field(&mut c, &p.field, Value::from(v))?;
+                merge(&mut c, nested(&p.field, Value::from(v)));
                 if get_field(&as_run(c)?.0, &p.field).is_none() {
                     return Ok(v);
                 }

@@ -446,7 +446,7 @@ pub fn check_file_name(name: &str) -> Result<(), String> {
 }
 
 /// Deep-merge `over` into `base` (objects merge key by key; anything else replaces).
-fn merge(base: &mut Value, over: Value) {
+pub(crate) fn merge(base: &mut Value, over: Value) {
     match (base, over) {
         (Value::Object(b), Value::Object(o)) => {
             for (k, v) in o {
