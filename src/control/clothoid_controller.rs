@@ -398,6 +398,16 @@ pub struct ClothoidConfig {
     /// within a point; k = 8 without the floor 41 / 20 / 10 % and 32 / 16 / 8 %, 5.9–9.6 s.
     /// The protocol gives up those points for its 20 m/s crosswind, which k = 8 does not hold.
     pub correction_lookahead_factor: f64,
+    /// Longest correction lookahead as a preview time, s; 0 = no cap. Default 2.5 s
+    /// [measured]. Without a cap the correction lookahead's own law limits what the position
+    /// loop may ask for: at v·√(k·|e|/a_corr) an R1 correction asks 2·a_corr/k whatever the
+    /// error, 0.49 m/s² at k = 12, less than a 20 m/s crosswind pushes a semitrailer with, so a
+    /// steady side force drives the error out of the lane instead of being held. Above the cap
+    /// the stiffness grows with the error again. Measured on the rapier plant (both vehicles,
+    /// straight road, 0.5 / 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h, k = 16, trim 1.5 s): cap
+    /// 2.0 s worst overshoot 26 %, 2.5 s 18 % with |CTE| < 0.05 m after 7.3 s, 3.0 s 17 %
+    /// but 8.2 s to settle from 2 m; with no cap k = 12 settles from 2 m at 89 km/h in 9.9 s.
+    pub correction_lookahead_max_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
     /// The steering actuator (0.05 s delay + 0.1 s lag) and the yaw build-up of the vehicle
@@ -411,6 +421,35 @@ pub struct ClothoidConfig {
     /// (steer-rate RMS 0.30 rad/s). Default 0.2 s from the tuning protocol (docs/tuning.md),
     /// which the 0.1 s observation latency of its tuning set keeps off the grid's 0.1 s end.
     pub latency_compensation_s: f64,
+    /// Curvature trim, s; 0 = off [ENG, measured]: the curvature the map misses, learned from
+    /// the yaw rate and added to every command, b ← LP(LP_lag(f⁻¹_drive(v, δ_meas)) − r/v)
+    /// with this time constant, δ = f_P(v, κ_cmd + b). In steady state the vehicle then drives
+    /// the commanded curvature whatever pushes it off the table's: a side wind, bank and
+    /// crown, a payload or tyres unlike the proving ground's. Without it the plan holds a side
+    /// force only with a standing lateral error, at the correction lookahead's stiffness,
+    /// which a long correction lookahead cannot give (see `correction_lookahead_max_s`).
+    /// While the body's yaw lags the steering the residual also feeds the yaw rate back,
+    /// which damps the recoveries (see `curvature_trim_lag_s`). The drive axle's row is the
+    /// one compared with r/v: the drive axle has no kinematic sideslip, so its curvature is
+    /// r/v on any steady circle.
+    ///
+    /// Default 0.75 s, measured on the rapier plant with k = 16, the 2.5 s cap and the 0.2 s
+    /// lag: the tuning set's J 0.0525 m (1.0 s 0.0495, 1.5 s 0.0485; with the trim off k = 16
+    /// is blown out of its lane by the 20 m/s crosswind, J 1.55, and the protocol's best
+    /// without a trim was k = 5, J 0.0639); the straight-road recoveries (both vehicles, 0.5 /
+    /// 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h) overshoot at most 21 % (1.0 s 22 %, 1.5 s
+    /// 24 %; off, k = 5: 57 %) and settle within 7.5 s (off: 8.5 s).
+    pub curvature_trim_filter_s: f64,
+    /// Lag of the table's curvature before the trim compares it with r/v, s; 0 = none
+    /// [measured]. The body's yaw answers the steering only after the tyres and the yaw
+    /// inertia have, and read without a lag that transient is taken for a trim: it then acts
+    /// as fast yaw-rate feedback, which a late observation turns against the loop. Default
+    /// 0.2 s, with the 0.75 s trim (rapier semitrailer): no lag takes ISO 3888-1 at 35 km/h
+    /// out of its cones (trailer rear corner 0.09 m past the line) and the I-84 run with
+    /// 0.2 s of observation latency out of its lane, 0.2 s holds both, 0.15 s loses ISO
+    /// 3888-1 again; the worst straight-road recovery overshoot is 19 % at 0.15 s, 21 % at
+    /// 0.2 s and 30 % at 0.4 s, the yaw damping the lag takes away.
+    pub curvature_trim_lag_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
     pub tangential_check: TangentialCheckConfig,
@@ -436,8 +475,11 @@ impl Default for ClothoidConfig {
             kappa0_source: Kappa0Source::Commanded,
             preview_s: 0.2,
             min_lookahead_time_s: 0.5,
-            correction_lookahead_factor: 5.0,
+            correction_lookahead_factor: 16.0,
+            correction_lookahead_max_s: 2.5,
             latency_compensation_s: 0.2,
+            curvature_trim_filter_s: 0.75,
+            curvature_trim_lag_s: 0.2,
             fallback_lookahead: FallbackLookahead::default(),
             candidates: CandidateConfig::default(),
             tangential_check: TangentialCheckConfig::default(),
@@ -474,6 +516,9 @@ impl ClothoidConfig {
             "correction_lookahead_factor",
             self.correction_lookahead_factor,
         )?;
+        non_negative("correction_lookahead_max_s", self.correction_lookahead_max_s)?;
+        non_negative("curvature_trim_filter_s", self.curvature_trim_filter_s)?;
+        non_negative("curvature_trim_lag_s", self.curvature_trim_lag_s)?;
         if !(0.0..=1.0).contains(&self.latency_compensation_s) {
             return Err(invalid(
                 "latency_compensation_s",
@@ -567,6 +612,15 @@ fn path_curvature_span(road: &crate::road::Road, s_m: f64, length_m: f64) -> (f6
         })
 }
 
+/// Per-step gain of a first-order low-pass with time constant `tau_s` (1: no filter).
+fn low_pass_gain(tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        (CONTROL_PERIOD_S / tau_s).min(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// One evaluated candidate.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
@@ -600,6 +654,9 @@ pub struct ClothoidController {
     saturation: SteerSaturation,
     frechet: DiscreteFrechet,
     kappa_state_1pm: Option<f64>,
+    /// See [`ClothoidConfig::curvature_trim_filter_s`], 1/m.
+    trim_1pm: f64,
+    trim_lag_1pm: Option<f64>,
     prev_lookahead_m: Option<f64>,
     path_buf: Vec<Point2<f64>>,
     cand_path: Vec<Point2<f64>>,
@@ -639,6 +696,8 @@ impl ClothoidController {
             saturation: SteerSaturation::new(cfg.limits),
             frechet: DiscreteFrechet::with_capacity(PLAN_POINTS_RESERVED),
             kappa_state_1pm: None,
+            trim_1pm: 0.0,
+            trim_lag_1pm: None,
             prev_lookahead_m: None,
             path_buf: Vec::with_capacity(PLAN_POINTS_RESERVED),
             cand_path: Vec::with_capacity(PLAN_POINTS_RESERVED),
@@ -659,7 +718,11 @@ impl ClothoidController {
         let (l_d, (lo, hi)) = self.lookahead_in_range(obs, s_c, cte_m);
         let v = obs.speed_mps.abs();
         let a_corr = self.cfg.clothoid_limits.correction_lat_accel_mps2;
-        let correction_m = v * (self.cfg.correction_lookahead_factor * cte_m.abs() / a_corr).sqrt();
+        let mut correction_s = (self.cfg.correction_lookahead_factor * cte_m.abs() / a_corr).sqrt();
+        if self.cfg.correction_lookahead_max_s > 0.0 {
+            correction_s = correction_s.min(self.cfg.correction_lookahead_max_s);
+        }
+        let correction_m = v * correction_s;
         let floor_m = (self.cfg.min_lookahead_time_s * v).max(correction_m);
         let shift = (floor_m - lo).max(0.0);
         (l_d + shift, (lo + shift, hi + shift))
@@ -742,7 +805,7 @@ impl ClothoidController {
                 // whose slow part is right on any road (bank, crown, load) where the flat-pad
                 // table is not.
                 let lp = self.sideslip.lp_rad.get_or_insert(beta);
-                *lp += (beta - *lp) * (CONTROL_PERIOD_S / self.cfg.sideslip_filter_s).min(1.0);
+                *lp += (beta - *lp) * low_pass_gain(self.cfg.sideslip_filter_s);
                 obs.heading_rad + beta - *lp
             }
         };
@@ -768,6 +831,24 @@ impl ClothoidController {
             }
             Kappa0Source::YawRate => measured(),
         }
+    }
+
+    /// One step of the curvature trim's low-pass (see
+    /// [`ClothoidConfig::curvature_trim_filter_s`]); held below 2 m/s, where r/v says nothing.
+    fn update_trim(&mut self, obs: &Observation) {
+        let t = self.cfg.curvature_trim_filter_s;
+        let v = obs.speed_mps.abs();
+        if t <= 0.0 || v <= 2.0 {
+            return;
+        }
+        let table_1pm =
+            self.map
+                .curvature_for(&Point::DriveAxle, obs.speed_mps, obs.steer_measured_rad);
+        let lag = self.cfg.curvature_trim_lag_s;
+        let lagged = self.trim_lag_1pm.get_or_insert(table_1pm);
+        *lagged += (table_1pm - *lagged) * low_pass_gain(lag);
+        let missed_1pm = *lagged - obs.yaw_rate_radps / obs.speed_mps;
+        self.trim_1pm += (missed_1pm - self.trim_1pm) * low_pass_gain(t);
     }
 
     /// Path samples every Δ from s_c up to the longest candidate.
@@ -993,7 +1074,8 @@ impl LateralController for ClothoidController {
         // The R1 curvature state is the command itself, so it cannot wind up past the budget.
         self.kappa_state_1pm = Some(kappa_cmd);
         let point = self.cfg.tracking_point;
-        let lookup = self.map.steer_for(&point, v, kappa_cmd);
+        self.update_trim(obs);
+        let lookup = self.map.steer_for(&point, v, kappa_cmd + self.trim_1pm);
         let delta = if self.cfg.lead.enabled {
             self.lead.step(lookup.steer_rad, obs.steer_measured_rad)
         } else {
@@ -1006,6 +1088,8 @@ impl LateralController for ClothoidController {
         let it = &mut self.internals;
         it.cte_m = Some(cte_m);
         it.curvature_cmd_1pm = Some(kappa_cmd);
+        it.curvature_trim_1pm =
+            (self.cfg.curvature_trim_filter_s > 0.0).then_some(self.trim_1pm);
         it.lut_saturated = lookup.saturated;
         it.steer_saturated = steer_sat;
         it.rate_saturated = rate_sat;

@@ -39,6 +39,8 @@ pub struct ControllerInternals {
     pub plan: Vec<[f64; 2]>,
     pub segment_class: Option<SegmentClass>,
     pub curvature_cmd_1pm: Option<f64>,
+    /// Curvature added to the command for what the map misses (the clothoid's trim).
+    pub curvature_trim_1pm: Option<f64>,
     /// Cross-track error the controller saw (+ when the path lies left of the tracking point).
     pub cte_m: Option<f64>,
     pub rejected: Vec<Rejection>,

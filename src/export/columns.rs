@@ -329,6 +329,11 @@ fn controller_columns(c: &mut Columns) {
         s.controller.curvature_cmd_1pm
     });
     c.number(
+        "controller_curvature_trim_1pm",
+        "curvature added to the command for what the map misses",
+        |s| s.controller.curvature_trim_1pm,
+    );
+    c.number(
         "controller_cte_m",
         "cross-track error the controller saw, + when the path lies left",
         |s| s.controller.cte_m,
