@@ -373,40 +373,34 @@ pub struct ClothoidConfig {
     /// gives 1.6 s 4 runs out, 1.8 s 2 out, 2.0 s +0.04 m, 2.2 s +0.15 m, **2.3 s +0.20 m**,
     /// 2.4 s +0.17 m, 2.6 s +0.10 m, 2.8 s +0.04 m, and the shipped suites use 2.3 s.
     pub min_lookahead_time_s: f64,
-    /// Correction lookahead factor k, default 5 from the tuning protocol (docs/tuning.md; 8,
-    /// the top of its grid, tracks the still-air runs better but is blown out of the lane by
-    /// its 20 m/s crosswind), 0 = off: shift the range up, like
-    /// the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the CTE e
-    /// and `clothoid_limits.correction_lat_accel_mps2`. An R1 correction of e over S asks
+    /// Correction lookahead factor k, default 16 from the tuning protocol (docs/tuning.md, with
+    /// the curvature trim and the preview cap; without the trim the protocol chose 5, because
+    /// a larger k was blown out of the lane by its 20 m/s crosswind), 0 = off: shift the range
+    /// up, like the preview-time floor, so the lookahead is at least v·√(k·|e|/a_corr) for the
+    /// CTE e and `clothoid_limits.correction_lat_accel_mps2`. An R1 correction of e over S asks
     /// a_y ≈ 2·e·v²/S², so k = 2 is the length whose correction just fits the budget and a
     /// larger k leaves room for the heading error. The paper's rate control does the
     /// opposite (a larger error tightens the lookahead within its class), which asks for more
     /// than the budget, and the clipped command overshoots. Near the path (|e| below about
-    /// 0.1 m at 80 km/h) the floor is under the class ranges and the paper's law stands.
+    /// 5 cm at k = 16) the floor is under the class ranges and the paper's law stands.
     ///
     /// Measured on the rapier plant with the lead filter on, straight road, start offset
     /// 0.5 / 1 / 2 m + 0.05 rad, overshoot at 89 km/h: off 83 / 58 / 96 % for the
     /// tractor-semitrailer and 93 / 79 / 115 % for the tractor (which settles into 0.05 m
-    /// 14.1 s after a 2 m start); with k on, both vehicles within 1 % of each other, k = 2
-    /// 68 / 39 / 23 %, k = 4 53 / 28 / 15 % (settling 8.6 s from 2 m), k = 6 43 / 22 / 11 %
-    /// (9.5 s). With the lead off (the default) and k = 4: 57 / 31 / 16 %, settling 8.3 s. The
-    /// 0.5 m cases are mostly the heading error, which the course filter lags. k = 6 takes
-    /// ISO 3888-1 at 35 km/h out of its cones (lead on); k = 4 keeps 0.048 m to them (lead off),
-    /// k = 8 with 0.2 s of latency compensation 0.068 m, and the shipped k = 5 with the 0.5 s
-    /// floor 0.082 m (semitrailer). The shipped pair (lead off, 0.2 s compensation): 57 / 29 /
-    /// 15 % at 89 km/h and 42 / 22 / 11 % at 80 km/h, settling in 5.1–8.5 s, both vehicles
-    /// within a point; k = 8 without the floor 41 / 20 / 10 % and 32 / 16 / 8 %, 5.9–9.6 s.
-    /// The protocol gives up those points for its 20 m/s crosswind, which k = 8 does not hold.
+    /// 14.1 s after a 2 m start). Without the trim and the cap (lead off, 0.2 s
+    /// compensation), k = 5: 57 / 29 / 15 % at 89 km/h and 42 / 22 / 11 % at 80 km/h, settling
+    /// in 5.1–8.5 s. The defaults (k = 16, the 2.5 s cap, the 0.75 s trim): 19–21 / 10–11 /
+    /// 6–7 % at 89 km/h and 13–14 / 7–8 / 4–5 % at 80 km/h, settling in 5.5–7.5 s, both
+    /// vehicles; k = 5 with the trim and the cap: at most 44 %.
     pub correction_lookahead_factor: f64,
     /// Longest correction lookahead as a preview time, s; 0 = no cap. Default 2.5 s
-    /// [measured]. Without a cap the correction lookahead's own law limits what the position
-    /// loop may ask for: at v·√(k·|e|/a_corr) an R1 correction asks 2·a_corr/k whatever the
-    /// error, 0.49 m/s² at k = 12, less than a 20 m/s crosswind pushes a semitrailer with, so a
-    /// steady side force drives the error out of the lane instead of being held. Above the cap
-    /// the stiffness grows with the error again. Measured on the rapier plant (both vehicles,
-    /// straight road, 0.5 / 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h, k = 16, trim 1.5 s): cap
-    /// 2.0 s worst overshoot 26 %, 2.5 s 18 % with |CTE| < 0.05 m after 7.3 s, 3.0 s 17 %
-    /// but 8.2 s to settle from 2 m; with no cap k = 12 settles from 2 m at 89 km/h in 9.9 s.
+    /// [measured]. The law's lookahead grows as √|e|, and with it the time the truck takes to
+    /// come back: from 2 m at 89 km/h, k = 16 puts it at 3.3 s (81 m) and the recovery settles
+    /// into 0.05 m only after 10.8 s. Measured on the rapier plant with the other defaults
+    /// (both vehicles, straight road, 0.5 / 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h), worst
+    /// overshoot and slowest settling: cap 2.0 s 30 % and 6.8 s, 2.5 s 21 % and 7.5 s, 3.0 s
+    /// 18 % and 8.4 s, none 18 % and 10.8 s. The tuning set's J is the same with and without
+    /// the cap (0.0525 m): its offset starts are 0.3 m.
     pub correction_lookahead_max_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
@@ -516,7 +510,10 @@ impl ClothoidConfig {
             "correction_lookahead_factor",
             self.correction_lookahead_factor,
         )?;
-        non_negative("correction_lookahead_max_s", self.correction_lookahead_max_s)?;
+        non_negative(
+            "correction_lookahead_max_s",
+            self.correction_lookahead_max_s,
+        )?;
         non_negative("curvature_trim_filter_s", self.curvature_trim_filter_s)?;
         non_negative("curvature_trim_lag_s", self.curvature_trim_lag_s)?;
         if !(0.0..=1.0).contains(&self.latency_compensation_s) {
@@ -704,6 +701,8 @@ impl ClothoidController {
             plan_buf: Vec::with_capacity(PLAN_POINTS_RESERVED),
             internals: ControllerInternals {
                 plan: Vec::with_capacity(PLAN_POINTS_RESERVED),
+                // Each candidate can fail both checks.
+                rejected: Vec::with_capacity(2 * cfg.candidates.offsets_m.len()),
                 ..Default::default()
             },
             cfg,
@@ -1088,8 +1087,7 @@ impl LateralController for ClothoidController {
         let it = &mut self.internals;
         it.cte_m = Some(cte_m);
         it.curvature_cmd_1pm = Some(kappa_cmd);
-        it.curvature_trim_1pm =
-            (self.cfg.curvature_trim_filter_s > 0.0).then_some(self.trim_1pm);
+        it.curvature_trim_1pm = (self.cfg.curvature_trim_filter_s > 0.0).then_some(self.trim_1pm);
         it.lut_saturated = lookup.saturated;
         it.steer_saturated = steer_sat;
         it.rate_saturated = rate_sat;

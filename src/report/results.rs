@@ -24,25 +24,30 @@ use crate::vehicle::Point;
 /// to 5; a left-out default made two configs that ran differently hash alike).
 /// 7: a tracking point on the drive axle is written `drive_axle`, the name every other part
 /// uses (before, `rear_axle`; still read).
-pub const SCHEMA_VERSION: u32 = 7;
+/// 8: the clothoid's `correction_lookahead_max_s` (2.5 s) and curvature trim
+/// (`curvature_trim_filter_s` 0.75 s, `curvature_trim_lag_s` 0.2 s) are new and on by default,
+/// and its left-out `correction_lookahead_factor` is 16; older configs ran without either.
+pub const SCHEMA_VERSION: u32 = 8;
 
 /// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
 /// untyped JSON, schema 3 left out the clothoid defaults of its day; both are read as they
 /// meant, so shards of an older build still merge.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 6] = [2, 3, 4, 5, 6, SCHEMA_VERSION];
+pub const READABLE_SCHEMA_VERSIONS: [u32; 7] = [2, 3, 4, 5, 6, 7, SCHEMA_VERSION];
 
-/// The schema from which a clothoid config's left-out `heading` and
-/// `correction_lookahead_factor` mean today's defaults.
-const CLOTHOID_DEFAULTS_SINCE: u32 = 6;
+/// The schema from which a clothoid config's left-out fields mean today's defaults.
+const CLOTHOID_DEFAULTS_SINCE: u32 = 8;
 
 /// A clothoid config of an older schema without `heading` or `correction_lookahead_factor` ran
 /// with that schema's defaults, not today's: before schema 4 the observed heading and no
-/// correction lookahead, in schema 4 a factor of 4, in schema 5 a factor of 8. Say so.
+/// correction lookahead, in schema 4 a factor of 4, in schema 5 a factor of 8, in schemas 6–7
+/// (which always wrote the factor) 5. Before schema 8 none had a correction-lookahead cap or a
+/// curvature trim. Say so.
 fn name_the_old_defaults(results: &mut Value, schema: u32) {
     let old_factor = match schema {
         ..=3 => 0.0,
         4 => 4.0,
-        _ => 8.0,
+        5 => 8.0,
+        _ => 5.0,
     };
     let Some(runs) = results.get_mut("runs").and_then(Value::as_array_mut) else {
         return;
@@ -60,6 +65,12 @@ fn name_the_old_defaults(results: &mut Value, schema: u32) {
             }
             ctrl.entry("correction_lookahead_factor")
                 .or_insert_with(|| old_factor.into());
+            if schema < 8 {
+                ctrl.entry("correction_lookahead_max_s")
+                    .or_insert_with(|| 0.0.into());
+                ctrl.entry("curvature_trim_filter_s")
+                    .or_insert_with(|| 0.0.into());
+            }
         }
     }
 }

@@ -20,6 +20,8 @@ fn lookahead_m(min_lookahead_time_s: f64) -> f64 {
     cfg.rate_control.enabled = false;
     cfg.candidates.offsets_m = vec![0.0];
     cfg.min_lookahead_time_s = min_lookahead_time_s;
+    // The floor alone: the 0.05 m offset would otherwise raise the correction lookahead.
+    cfg.correction_lookahead_factor = 0.0;
     let mut c: Box<dyn LateralController> = ControllerConfig::Clothoid(cfg)
         .build(&ControlGeometry::tractor(3.5), None)
         .unwrap();

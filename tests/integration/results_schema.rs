@@ -51,6 +51,10 @@ fn schema_2_file_reads_into_typed_fields_with_the_same_numbers() {
         assert!(!ctrl.contains_key("heading"));
         ctrl.insert("heading".into(), "observed".into());
         ctrl.insert("correction_lookahead_factor".into(), 0.0.into());
+        ctrl.insert("correction_lookahead_max_s".into(), 0.0.into());
+        ctrl.insert("curvature_trim_filter_s".into(), 0.0.into());
+        // Today's lag, written out; it does nothing with the trim off.
+        ctrl.insert("curvature_trim_lag_s".into(), 0.2.into());
     }
     for v in [&mut written, &mut expected] {
         v.as_object_mut().unwrap().remove("schema_version");
@@ -124,14 +128,28 @@ fn clothoid_run_without_correction_lookahead_reads_as_the_factor_its_schema_ran_
         (4, 4.0),
         (5, 8.0),
         (6, 5.0),
-        (SCHEMA_VERSION, 5.0),
+        (7, 5.0),
+        (SCHEMA_VERSION, 16.0),
     ] {
         raw["schema_version"] = schema.into();
         let c = first_clothoid(&raw, &format!("factor{schema}"));
         assert_eq!(c.correction_lookahead_factor, factor, "schema {schema}");
     }
-    assert_eq!(ClothoidConfig::default().correction_lookahead_factor, 5.0);
+    assert_eq!(ClothoidConfig::default().correction_lookahead_factor, 16.0);
     // Written out at its default too, so a change of default changes the config hash.
     let written = serde_json::to_value(ClothoidConfig::default()).unwrap();
-    assert_eq!(written["correction_lookahead_factor"], 5.0);
+    assert_eq!(written["correction_lookahead_factor"], 16.0);
+    // Before schema 8 no clothoid run had the cap or the trim.
+    raw["schema_version"] = 7.into();
+    let c = first_clothoid(&raw, "trim7");
+    assert_eq!(
+        (c.correction_lookahead_max_s, c.curvature_trim_filter_s),
+        (0.0, 0.0)
+    );
+    raw["schema_version"] = SCHEMA_VERSION.into();
+    let c = first_clothoid(&raw, "trim8");
+    assert_eq!(
+        (c.correction_lookahead_max_s, c.curvature_trim_filter_s),
+        (2.5, 0.75)
+    );
 }

@@ -103,7 +103,7 @@ fn steady_sideslip_heading_refuses_a_table_without_sideslip() {
 }
 
 /// Time the steering spends at its angle or rate limit on ISO 3888-1 at 35 km/h, with the
-/// latency compensation and correction lookahead the share was measured with (the tuned ones,
+/// latency compensation and correction lookahead the share was measured with, no trim (the tuned ones,
 /// 0.2 s and k = 8, are gentler: 0.62 s unlimited against 0.29 s at 0.25).
 fn iso_saturated_s(sideslip_rate_share: f64) -> f64 {
     let scenario: Scenario = serde_json::from_value(serde_json::json!({
@@ -117,7 +117,9 @@ fn iso_saturated_s(sideslip_rate_share: f64) -> f64 {
             "heading": "steady_sideslip",
             "sideslip_rate_share": sideslip_rate_share,
             "latency_compensation_s": 0.25,
-            "correction_lookahead_factor": 4.0
+            "correction_lookahead_factor": 4.0,
+            "correction_lookahead_max_s": 0.0,
+            "curvature_trim_filter_s": 0.0
         },
         "speed": { "type": "constant", "kmh": 35 }
     }))
