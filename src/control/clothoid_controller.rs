@@ -389,18 +389,20 @@ pub struct ClothoidConfig {
     /// tractor-semitrailer and 93 / 79 / 115 % for the tractor (which settles into 0.05 m
     /// 14.1 s after a 2 m start). Without the trim and the cap (lead off, 0.2 s
     /// compensation), k = 5: 57 / 29 / 15 % at 89 km/h and 42 / 22 / 11 % at 80 km/h, settling
-    /// in 5.1–8.5 s. The defaults (k = 16, the 2.5 s cap, the 0.75 s trim): 19–21 / 10–11 /
-    /// 6–7 % at 89 km/h and 13–14 / 7–8 / 4–5 % at 80 km/h, settling in 5.5–7.5 s, both
-    /// vehicles; k = 5 with the trim and the cap: at most 44 %.
+    /// in 5.1–8.5 s. The defaults (k = 16, the 2.6 s cap, the 0.75 s trim): 18–20 / 10–11 /
+    /// 6–7 % at 89 km/h and 13–14 / 7 / 4 % at 80 km/h, settling in 5.6–7.7 s, both vehicles;
+    /// k = 5 with the trim and the cap: at most 44 %.
     pub correction_lookahead_factor: f64,
-    /// Longest correction lookahead as a preview time, s; 0 = no cap. Default 2.5 s
+    /// Longest correction lookahead as a preview time, s; 0 = no cap. Default 2.6 s
     /// [measured]. The law's lookahead grows as √|e|, and with it the time the truck takes to
     /// come back: from 2 m at 89 km/h, k = 16 puts it at 3.3 s (81 m) and the recovery settles
     /// into 0.05 m only after 10.8 s. Measured on the rapier plant with the other defaults
     /// (both vehicles, straight road, 0.5 / 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h), worst
-    /// overshoot and slowest settling: cap 2.0 s 30 % and 6.8 s, 2.5 s 21 % and 7.5 s, 3.0 s
-    /// 18 % and 8.4 s, none 18 % and 10.8 s. The tuning set's J is the same with and without
-    /// the cap (0.0525 m): its offset starts are 0.3 m.
+    /// overshoot and slowest settling: cap 2.0 s 30 % and 6.8 s, 2.5 s 20.7 % and 7.5 s,
+    /// **2.6 s 19.8 % and 7.7 s**, 3.0 s 18 % and 8.4 s, none 18 % and 10.8 s: 2.6 s is the
+    /// only value tried that holds both of the bounds (≤ 20 %, < 8 s), with little
+    /// to spare on either. The tuning set's J is the same with and without the cap
+    /// (0.0525 m): its offset starts are 0.3 m.
     pub correction_lookahead_max_s: f64,
     /// Latency compensation, s [ENG]: plan from the tracking point's pose this far ahead,
     /// predicted on an arc of the measured curvature r/v; 0 = plan from the measured pose.
@@ -427,22 +429,24 @@ pub struct ClothoidConfig {
     /// one compared with r/v: the drive axle has no kinematic sideslip, so its curvature is
     /// r/v on any steady circle.
     ///
-    /// Default 0.75 s, measured on the rapier plant with k = 16, the 2.5 s cap and the 0.2 s
+    /// Default 0.75 s, measured on the rapier plant with k = 16, the 2.6 s cap and the 0.2 s
     /// lag: the tuning set's J 0.0525 m (1.0 s 0.0495, 1.5 s 0.0485; with the trim off k = 16
     /// is blown out of its lane by the 20 m/s crosswind, J 1.55, and the protocol's best
     /// without a trim was k = 5, J 0.0639); the straight-road recoveries (both vehicles, 0.5 /
-    /// 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h) overshoot at most 21 % (1.0 s 22 %, 1.5 s
-    /// 24 %; off, k = 5: 57 %) and settle within 7.5 s (off: 8.5 s).
+    /// 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h) overshoot at most 19.8 % and settle within
+    /// 7.7 s (1.0 s: 20.6 %, 7.6 s; 1.5 s: 22.8 %, 9.0 s; off: 33.5 %, 9.7 s; off with k = 5,
+    /// the old defaults: 57 %, 8.5 s). The price is ISO 3888-1 at 35 km/h: the semitrailer's
+    /// trailer keeps 0.006 m to the cones (trim off 0.044 m, the old defaults 0.082 m).
     pub curvature_trim_filter_s: f64,
     /// Lag of the table's curvature before the trim compares it with r/v, s; 0 = none
     /// [measured]. The body's yaw answers the steering only after the tyres and the yaw
     /// inertia have, and read without a lag that transient is taken for a trim: it then acts
     /// as fast yaw-rate feedback, which a late observation turns against the loop. Default
-    /// 0.2 s, with the 0.75 s trim (rapier semitrailer): no lag takes ISO 3888-1 at 35 km/h
-    /// out of its cones (trailer rear corner 0.09 m past the line) and the I-84 run with
-    /// 0.2 s of observation latency out of its lane, 0.2 s holds both, 0.15 s loses ISO
-    /// 3888-1 again; the worst straight-road recovery overshoot is 19 % at 0.15 s, 21 % at
-    /// 0.2 s and 30 % at 0.4 s, the yaw damping the lag takes away.
+    /// 0.2 s, with the other defaults (rapier semitrailer; margin to the lane or cones):
+    /// no lag, ISO 3888-1 at 35 km/h −0.24 m and the I-84 run with 0.2 s of observation
+    /// latency −1.9 m; 0.15 s, −0.06 / −0.07 m; 0.2 s, +0.006 / +0.12 m; 0.4 s, +0.07 /
+    /// +0.30 m. The worst straight-road recovery overshoot is 15 % with no lag, 18 % at
+    /// 0.15 s, 19.8 % at 0.2 s and 27.5 % at 0.4 s: the yaw damping the lag takes away.
     pub curvature_trim_lag_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
@@ -470,7 +474,7 @@ impl Default for ClothoidConfig {
             preview_s: 0.2,
             min_lookahead_time_s: 0.5,
             correction_lookahead_factor: 16.0,
-            correction_lookahead_max_s: 2.5,
+            correction_lookahead_max_s: 2.6,
             latency_compensation_s: 0.2,
             curvature_trim_filter_s: 0.75,
             curvature_trim_lag_s: 0.2,

@@ -63,19 +63,6 @@ fn recover(vehicle: &str, kmh: f64, offset_m: f64, controller: serde_json::Value
     r
 }
 
-/// The bound: no divergence, overshoot at most a fifth of the start offset, |CTE| at
-/// the tracking point < 0.05 m within 8 s. One case is over it: the semitrailer from 0.5 m at
-/// 89 km/h overshoots 21 % (0.105 m; the tractor 19 %), so the 0.5 m starts at 89 km/h are held
-/// to 22 %. Most of those 0.5 m are the heading error: 0.05 rad at 24.7 m/s carries the truck
-/// out to about 1.4 m before it turns back.
-fn overshoot_bound(kmh: f64, offset_m: f64) -> f64 {
-    if kmh > 85.0 && offset_m < 0.75 {
-        0.22
-    } else {
-        0.20
-    }
-}
-
 /// The correction lookahead sizes the plan so the correction fits the lateral-acceleration
 /// budget; the paper's rate control (with its lead filter) tightens it instead, and the clipped
 /// command overshoots.
@@ -101,7 +88,11 @@ fn correction_lookahead_keeps_a_two_metre_recovery_at_89_kmh_within_a_tenth_of_t
     );
 }
 
-/// Both vehicles × 60 / 80 / 89 km/h × 0.5 / 1 / 2 m + 0.05 rad (about 5 s of release runs).
+/// The bound over both vehicles × 60 / 80 / 89 km/h × 0.5 / 1 / 2 m + 0.05 rad (about
+/// 5 s of release runs): no divergence, overshoot at most a fifth of the start offset, |CTE| at
+/// the tracking point < 0.05 m within 8 s. The margins are thin: the semitrailer from 0.5 m at
+/// 89 km/h overshoots 19.8 % and settles after 7.6 s. Most of those 0.5 m are the heading
+/// error: 0.05 rad at 24.7 m/s carries the truck out to about 1.4 m before it turns back.
 #[test]
 fn every_start_error_settles_within_8_s_and_overshoots_at_most_a_fifth_of_the_offset() {
     for vehicle in ["tractor_semitrailer", "tractor_4x2"] {
@@ -111,7 +102,7 @@ fn every_start_error_settles_within_8_s_and_overshoots_at_most_a_fifth_of_the_of
                 let what = format!("{vehicle} {kmh} km/h {offset_m} m");
                 assert!(!r.diverged, "{what} diverged");
                 assert!(
-                    r.overshoot_m <= overshoot_bound(kmh, offset_m) * offset_m,
+                    r.overshoot_m <= 0.2 * offset_m,
                     "{what}: overshoot {} m",
                     r.overshoot_m
                 );
@@ -122,8 +113,8 @@ fn every_start_error_settles_within_8_s_and_overshoots_at_most_a_fifth_of_the_of
 }
 
 /// Without the curvature trim the long correction lookahead damps a recovery's heading error
-/// less: the half-metre start at 89 km/h overshoots a third of its offset (34 %, 9.1 s to
-/// settle; with the trim 21 %, 7.4 s).
+/// less: the half-metre start at 89 km/h overshoots a third of its offset (34 %, 9.7 s to
+/// settle; with the trim 20 %, 7.6 s).
 #[test]
 fn curvature_trim_cuts_the_overshoot_and_settling_of_a_half_metre_start_at_89_kmh() {
     let mut untrimmed = paper_controller();

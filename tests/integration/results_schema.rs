@@ -150,6 +150,6 @@ fn clothoid_run_without_correction_lookahead_reads_as_the_factor_its_schema_ran_
     let c = first_clothoid(&raw, "trim8");
     assert_eq!(
         (c.correction_lookahead_max_s, c.curvature_trim_filter_s),
-        (2.5, 0.75)
+        (2.6, 0.75)
     );
 }
