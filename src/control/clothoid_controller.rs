@@ -436,17 +436,18 @@ pub struct ClothoidConfig {
     /// 1 / 2 m + 0.05 rad at 60 / 80 / 89 km/h) overshoot at most 19.8 % and settle within
     /// 7.7 s (1.0 s: 20.6 %, 7.6 s; 1.5 s: 22.8 %, 9.0 s; off: 33.5 %, 9.7 s; off with k = 5,
     /// the old defaults: 57 %, 8.5 s). The price is ISO 3888-1 at 35 km/h: the semitrailer's
-    /// trailer keeps 0.006 m to the cones (trim off 0.044 m, the old defaults 0.082 m).
+    /// trailer keeps 0.023 m to the cones (trim off 0.044 m, the old defaults 0.082 m; 0.006 m
+    /// before the trim was held while the steering sits at a limit).
     pub curvature_trim_filter_s: f64,
     /// Lag of the table's curvature before the trim compares it with r/v, s; 0 = none
     /// [measured]. The body's yaw answers the steering only after the tyres and the yaw
     /// inertia have, and read without a lag that transient is taken for a trim: it then acts
     /// as fast yaw-rate feedback, which a late observation turns against the loop. Default
     /// 0.2 s, with the other defaults (rapier semitrailer; margin to the lane or cones):
-    /// no lag, ISO 3888-1 at 35 km/h −0.24 m and the I-84 run with 0.2 s of observation
-    /// latency −1.9 m; 0.15 s, −0.06 / −0.07 m; 0.2 s, +0.006 / +0.12 m; 0.4 s, +0.07 /
-    /// +0.30 m. The worst straight-road recovery overshoot is 15 % with no lag, 18 % at
-    /// 0.15 s, 19.8 % at 0.2 s and 27.5 % at 0.4 s: the yaw damping the lag takes away.
+    /// no lag, ISO 3888-1 at 35 km/h −0.22 m and the I-84 run with 0.2 s of observation
+    /// latency −1.9 m; 0.15 s, −0.014 / −0.066 m; 0.2 s, +0.023 / +0.124 m; 0.25 s, +0.049 /
+    /// +0.171 m. The worst straight-road recovery overshoot is 15 % with no lag, 18 % at
+    /// 0.15 s, 19.8 % at 0.2 s and 21.6 % at 0.25 s: the yaw damping the lag takes away.
     pub curvature_trim_lag_s: f64,
     pub fallback_lookahead: FallbackLookahead,
     pub candidates: CandidateConfig,
@@ -837,11 +838,17 @@ impl ClothoidController {
     }
 
     /// One step of the curvature trim's low-pass (see
-    /// [`ClothoidConfig::curvature_trim_filter_s`]); held below 2 m/s, where r/v says nothing.
+    /// [`ClothoidConfig::curvature_trim_filter_s`]); held below 2 m/s, where r/v says nothing,
+    /// and after a step whose command the steering limits clipped.
     fn update_trim(&mut self, obs: &Observation) {
         let t = self.cfg.curvature_trim_filter_s;
         let v = obs.speed_mps.abs();
         if t <= 0.0 || v <= 2.0 {
+            return;
+        }
+        // While the steering sits at a limit the measured angle trails the command and the yaw
+        // trails the angle: the residual then is the actuator's, not the map's.
+        if self.internals.rate_saturated || self.internals.steer_saturated {
             return;
         }
         let table_1pm =
