@@ -10,8 +10,8 @@ use super::{
     CONTROL_PERIOD_S, ClassificationConfig, Clothoid, ControlError, ControlGeometry,
     ControllerInternals, CurvatureMapConfig, CurvatureToSteer, DiscreteFrechet, LateralController,
     LeadFilter, LookaheadRateControl, Observation, RateControlConfig, RejectReason, Rejection,
-    SegmentClassifier, SteerLimits, SteerSaturation, invalid, non_negative, path_pose, positive,
-    solve_g1, solve_r1, to_local,
+    SegmentClassifier, SteerLimits, SteerSaturation, invalid, low_pass_gain, non_negative,
+    path_pose, positive, solve_g1, solve_r1, to_local,
 };
 use crate::road::{Localiser, wrap_angle};
 use crate::units::G_MPS2;
@@ -612,15 +612,6 @@ fn path_curvature_span(road: &crate::road::Road, s_m: f64, length_m: f64) -> (f6
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
             (lo.min(k), hi.max(k))
         })
-}
-
-/// Per-step gain of a first-order low-pass with time constant `tau_s` (1: no filter).
-fn low_pass_gain(tau_s: f64) -> f64 {
-    if tau_s > 0.0 {
-        (CONTROL_PERIOD_S / tau_s).min(1.0)
-    } else {
-        1.0
-    }
 }
 
 /// One evaluated candidate.

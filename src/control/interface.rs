@@ -11,6 +11,15 @@ use crate::vehicle::Point;
 /// Controller period T_s (docs/design/controller.md §0, [PUB] 100 Hz).
 pub const CONTROL_PERIOD_S: f64 = 0.01;
 
+/// Per-period gain of a first-order low-pass with time constant `tau_s` (1 at 0 s: no filter).
+pub(crate) fn low_pass_gain(tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        (CONTROL_PERIOD_S / tau_s).min(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// What went wrong building or running a controller, naming the field at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum ControlError {

@@ -45,7 +45,9 @@ pub use interface::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, LateralController, Observation, SteerLimits,
     path_pose,
 };
-pub(crate) use interface::{SteerSaturation, invalid, non_negative, positive, to_local};
+pub(crate) use interface::{
+    SteerSaturation, invalid, low_pass_gain, non_negative, positive, to_local,
+};
 pub use internals::{ControllerInternals, RejectReason, Rejection, SegmentClass};
 pub use lead::LeadFilter;
 pub use lookahead::{LookaheadRateControl, RateControlConfig, RateStep};

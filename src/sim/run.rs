@@ -18,6 +18,7 @@ use crate::control::speed::{
 };
 use crate::control::{
     ControlGeometry, ControllerInternals, CurvatureToSteer, LateralController, Observation,
+    low_pass_gain,
 };
 use crate::metrics::{ScenarioMetrics, Timing};
 use crate::road::mesh::RoadMesh;
@@ -26,7 +27,7 @@ use crate::units::G_MPS2;
 use crate::vehicle::{BodyState, PerPoint, Plant, Point, StartPose, VehicleParams, VehicleState};
 
 /// Controller period, s: 100 Hz (paper S-01).
-pub const CONTROL_DT_S: f64 = 0.01;
+pub const CONTROL_DT_S: f64 = crate::control::CONTROL_PERIOD_S;
 /// Below this speed of the tracking point its course is ill-defined and the body heading is used
 /// (docs/design/controller.md §1).
 const COURSE_MIN_SPEED_MPS: f64 = 2.0;
@@ -620,7 +621,7 @@ impl<P: Borrow<Prepared>> Simulation<P> {
             0.0
         };
         self.slip_lp_rad +=
-            (slip - self.slip_lp_rad) * (CONTROL_DT_S / prep.scenario.course_filter_s).min(1.0);
+            (slip - self.slip_lp_rad) * low_pass_gain(prep.scenario.course_filter_s);
         let course = body_heading + self.slip_lp_rad;
         let [tracker, measured @ ..] = &mut self.trackers;
         let tracked = tracker.locate(road, p.xy(), course);
