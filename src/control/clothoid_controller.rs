@@ -830,7 +830,7 @@ impl ClothoidController {
 
     /// One step of the curvature trim's low-pass (see
     /// [`ClothoidConfig::curvature_trim_filter_s`]); held below 2 m/s, where r/v says nothing,
-    /// and after a step whose command the steering limits clipped.
+    /// and after a step whose command the steering limits or the table's edge clipped.
     fn update_trim(&mut self, obs: &Observation) {
         let t = self.cfg.curvature_trim_filter_s;
         let v = obs.speed_mps.abs();
@@ -838,8 +838,14 @@ impl ClothoidController {
             return;
         }
         // While the steering sits at a limit the measured angle trails the command and the yaw
-        // trails the angle: the residual then is the actuator's, not the map's.
-        if self.internals.rate_saturated || self.internals.steer_saturated {
+        // trails the angle: the residual then is the actuator's, not the map's. Past the
+        // table's last steady cell the steer sent is the edge's, and the yaw lags a command
+        // the map never produced (the tractor on the FHWA lane change at 80 km/h wound the
+        // trim to −0.0023 1/m there and left its lane by 0.42 m).
+        if self.internals.rate_saturated
+            || self.internals.steer_saturated
+            || self.internals.lut_saturated
+        {
             return;
         }
         let table_1pm =
