@@ -12,8 +12,17 @@
 //!
 //! Feed-forward (Rajamani sections 3.3–3.4): the steady-state steer δ_ss = (L + K·v²)·κ with the vehicle's
 //! understeer gradient K, and the steady-state heading error e_ψ,ss = (−l_r + l_f·m·v²/(C_r·L))·κ
-//! that the feedback must not fight. δ_ss is taken from the path curvature averaged over a window
-//! centred `preview.time_s` ahead (default: the actuator's lag plus delay).
+//! that the feedback must not fight.
+//!
+//! Preview (`preview.horizon_s`, default 2.5 s): the optimal preview control of the discrete LQ
+//! problem with a known disturbance (Tomizuka, "Optimal continuous finite preview problem",
+//! IEEE TAC 20(3), 1975, in its discrete form). In deviation coordinates about the steady state
+//! of the curvature under the vehicle, z̃ = z − X·κ, a curvature change from κ_j to κ_{j+1} is
+//! the known disturbance −X·(κ_{j+1} − κ_j), and the optimal command change adds
+//! Σ_j g_j·(κ_{j+1} − κ_j) over the previewed steps, g_j = (R + BᵀPB)⁻¹·Bᵀ·(A_clᵀ)^j·P·X with
+//! A_cl = A − B·K: the feedback gain K is the LQR's, unchanged. The unconstrained MPC over the same
+//! horizon is the same law. With `horizon_s` 0, δ_ss is taken instead from the path curvature
+//! averaged over a window centred `preview.time_s` ahead (default: the actuator's lag plus delay).
 //!
 //! The trailer of a tractor-semitrailer is not modelled: the tractor model with the cornering
 //! stiffnesses at the coupled static loads is used, and the understeer gradient is the coupled
@@ -299,14 +308,22 @@ impl SpeedSchedule {
 /// Bound on the start-up work.
 const MAX_SCHEDULE_POINTS: usize = 200;
 
-/// Where the feed-forward curvature is read.
+/// How the path ahead enters the command.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PreviewConfig {
-    /// Centre of the preview window ahead of the CG, s; `null`/absent = the actuator's lag plus
-    /// delay, the time a command takes to act.
+    /// Optimal preview horizon, s; 0 = none (the feed-forward of `time_s` and `window_s`
+    /// instead). Default 2.5 s [ENG], the MPC's horizon: longer than the truck's yaw and
+    /// lateral settling, and the preview gains have decayed to a few per cent of the first by
+    /// then at highway speed. Without it the LQR leaves ISO 3888-1 with every weight of the
+    /// tuning protocol's grids (a 0.35 rad/s actuator must start steering before the gate's
+    /// curvature reaches the truck), and the tractor's FHWA lane change with most of them.
+    pub horizon_s: f64,
+    /// Without the optimal preview only: the centre of the window the feed-forward curvature is
+    /// averaged over, s ahead of the CG; `null`/absent = the actuator's lag plus delay, the time a
+    /// command takes to act.
     pub time_s: Option<f64>,
-    /// Length of the window the curvature is averaged over, s (0 = one point); 0.5 s
+    /// Without the optimal preview only: the length of that window, s (0 = one point); 0.5 s
     /// [ENG] smooths the curvature steps at the ends of arcs.
     pub window_s: f64,
 }
@@ -314,11 +331,20 @@ pub struct PreviewConfig {
 impl Default for PreviewConfig {
     fn default() -> Self {
         Self {
+            horizon_s: 2.5,
             time_s: None,
             window_s: 0.5,
         }
     }
 }
+
+/// Control steps between the curvature samples of the optimal preview: its gains are per step,
+/// the curvature is read every 50 ms and interpolated linearly between (exact for a path whose
+/// curvature is linear over 50 ms of travel), which keeps the step's cost down.
+const PREVIEW_STRIDE: usize = 5;
+
+/// Longest optimal preview, s: 1,000 control steps.
+const MAX_PREVIEW_S: f64 = 10.0;
 
 /// Points the preview window is sampled at.
 const PREVIEW_SAMPLES: usize = 5;
@@ -363,6 +389,16 @@ impl LqrConfig {
             non_negative("preview.time_s", t)?;
         }
         non_negative("preview.window_s", self.preview.window_s)?;
+        non_negative("preview.horizon_s", self.preview.horizon_s)?;
+        if self.preview.horizon_s > MAX_PREVIEW_S {
+            return Err(invalid(
+                "preview.horizon_s",
+                format!(
+                    "{} s, longer than {MAX_PREVIEW_S} s",
+                    self.preview.horizon_s
+                ),
+            ));
+        }
         self.limits.validate("limits")
     }
 
@@ -382,6 +418,24 @@ impl LqrConfig {
             CONTROL_PERIOD_S,
             self.model.delay_steps(),
         )
+    }
+
+    /// X = ∂z_ss/∂κ at `speed_mps`: the augmented state's steady state per unit curvature
+    /// (heading error e_ψ,ss, and δ_ss for the steer and every past command).
+    pub fn steady_state_per_curvature(&self, speed_mps: f64) -> DVector<f64> {
+        let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
+        let n_history = self.model.delay_steps().max(1);
+        let mut x = DVector::from_element(5 + n_history, steer);
+        x[0] = 0.0;
+        x[1] = 0.0;
+        x[2] = heading;
+        x[3] = 0.0;
+        x
+    }
+
+    /// Control steps of the optimal preview.
+    pub fn preview_steps(&self) -> usize {
+        (self.preview.horizon_s / CONTROL_PERIOD_S).round() as usize
     }
 }
 
@@ -440,6 +494,46 @@ pub(super) fn design_of(
     })?;
     let k = lqr_gain(&a, &b, &p, r);
     Ok(LqrDesign { a, b, q, r, p, k })
+}
+
+/// The optimal preview gains g_j = (R + BᵀPB)⁻¹·Bᵀ·(A_clᵀ)^j·P·X, j = 0 … n − 1, of `design`
+/// with the steady state per unit curvature `x_ss` (see the module documentation): the command
+/// change adds Σ_j g_j·(κ_{j+1} − κ_j) over the previewed steps.
+pub fn preview_gains(design: &LqrDesign, x_ss: &DVector<f64>, n: usize) -> Vec<f64> {
+    let LqrDesign { a, b, p, k, r, .. } = design;
+    let a_cl_t = (a - b * k.transpose()).transpose();
+    let denom = r + (b.transpose() * p * b)[(0, 0)];
+    let mut y = p * x_ss;
+    (0..n)
+        .map(|_| {
+            let g = b.column(0).dot(&y) / denom;
+            y = &a_cl_t * &y;
+            g
+        })
+        .collect()
+}
+
+/// The preview gains `g` as weights on the curvature read every [`PREVIEW_STRIDE`] steps:
+/// Σ_j g_j·(κ_{j+1} − κ_j) = Σ_j c_j·κ_j, each fine κ_j linear between the samples around it.
+fn preview_sample_weights(g: &[f64]) -> Vec<f64> {
+    let n = g.len();
+    let mut fine = vec![0.0; n + 1];
+    for (j, gj) in g.iter().enumerate() {
+        fine[j] -= gj;
+        fine[j + 1] += gj;
+    }
+    let mut coarse = vec![0.0; n.div_ceil(PREVIEW_STRIDE) + 1];
+    for (j, c) in fine.iter().enumerate() {
+        let (i, f) = (
+            j / PREVIEW_STRIDE,
+            (j % PREVIEW_STRIDE) as f64 / PREVIEW_STRIDE as f64,
+        );
+        coarse[i] += c * (1.0 - f);
+        if f > 0.0 {
+            coarse[i + 1] += c * f;
+        }
+    }
+    coarse
 }
 
 /// K = (R + BᵀPB)⁻¹·BᵀPA for a single input, as a column.
@@ -532,6 +626,9 @@ pub struct Lqr {
     cfg: LqrConfig,
     speeds_mps: Vec<f64>,
     gains: Vec<Vec<f64>>,
+    /// Per design speed, the optimal preview's weights on the curvature samples
+    /// ([`preview_sample_weights`]); empty without the optimal preview.
+    preview_weights: Vec<Vec<f64>>,
     /// u_{k−1}, …, u_{k−d}: the controller's own saturated outputs.
     history_rad: Vec<f64>,
     preview_time_s: f64,
@@ -543,10 +640,27 @@ impl Lqr {
         cfg.validate()?;
         check_wheelbase(&cfg.model, geom)?;
         let speeds_mps = cfg.schedule.speeds();
-        let gains = speeds_mps
+        let designs = speeds_mps
             .iter()
-            .map(|&v| cfg.design(v).map(|d| d.k.iter().copied().collect()))
-            .collect::<Result<Vec<Vec<f64>>, _>>()?;
+            .map(|&v| cfg.design(v))
+            .collect::<Result<Vec<LqrDesign>, _>>()?;
+        let gains = designs
+            .iter()
+            .map(|d| d.k.iter().copied().collect())
+            .collect();
+        let n_preview = cfg.preview_steps();
+        let preview_weights = if n_preview == 0 {
+            Vec::new()
+        } else {
+            designs
+                .iter()
+                .zip(&speeds_mps)
+                .map(|(d, &v)| {
+                    let g = preview_gains(d, &cfg.steady_state_per_curvature(v), n_preview);
+                    preview_sample_weights(&g)
+                })
+                .collect()
+        };
         let n_history = cfg.model.delay_steps().max(1);
         Ok(Self {
             preview_time_s: cfg
@@ -556,6 +670,7 @@ impl Lqr {
             cfg,
             speeds_mps,
             gains,
+            preview_weights,
             history_rad: vec![f64::NAN; n_history],
             core: Core::new(cfg.limits),
         })
@@ -567,6 +682,26 @@ impl Lqr {
         for (j, o) in out.iter_mut().enumerate() {
             *o = self.gains[lo][j] * (1.0 - t) + self.gains[hi][j] * t;
         }
+    }
+
+    /// The optimal preview's command change: the curvature samples from station `s_m` on,
+    /// weighted at the speed's blend of the design speeds around it.
+    fn preview_command(&self, obs: &Observation, s_m: f64, speed_mps: f64) -> f64 {
+        let Some(first) = self.preview_weights.first() else {
+            return 0.0;
+        };
+        let (lo, hi, t) = bracket(&self.speeds_mps, speed_mps);
+        let ds = speed_mps * CONTROL_PERIOD_S * PREVIEW_STRIDE as f64;
+        let end = obs.road.length_m();
+        (0..first.len())
+            .map(|i| {
+                let w = self.preview_weights[lo][i] * (1.0 - t) + self.preview_weights[hi][i] * t;
+                w * obs
+                    .road
+                    .eval_plan((s_m + i as f64 * ds).min(end))
+                    .curvature_1pm
+            })
+            .sum()
     }
 
     /// Mean path curvature over the preview window centred v·τ ahead of station `s_m`.
@@ -641,7 +776,12 @@ impl LateralController for Lqr {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
         let v = obs.speed_mps.abs();
         let kappa_now = obs.road.eval_plan(pr.s_m).curvature_1pm;
-        let kappa_ff = self.preview_curvature(obs, pr.s_m, v);
+        let optimal_preview = !self.preview_weights.is_empty();
+        let kappa_ff = if optimal_preview {
+            kappa_now
+        } else {
+            self.preview_curvature(obs, pr.s_m, v)
+        };
         let design_v = v.max(self.cfg.schedule.min_speed_mps);
         let (_, heading_ss) = self.cfg.model.steady_state(design_v, kappa_now);
         let (steer_ff, _) = self.cfg.model.steady_state(design_v, kappa_ff);
@@ -652,7 +792,7 @@ impl LateralController for Lqr {
         let k = &mut k[..5 + self.history_rad.len()];
         self.gain(v, k);
         let state = error_state(obs, &pr, kappa_now, heading_ss, steer_ff);
-        let mut du = 0.0;
+        let mut du = self.preview_command(obs, pr.s_m, v);
         for (z, g) in state.iter().zip(&k[..5]) {
             du -= z * g;
         }

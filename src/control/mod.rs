@@ -53,7 +53,7 @@ pub use lead::LeadFilter;
 pub use lookahead::{LookaheadRateControl, RateControlConfig, RateStep};
 pub use lqr::{
     Lqr, LqrConfig, LqrDesign, LqrWeights, PreviewConfig, SingleTrackModel, SpeedSchedule, expm,
-    lqr_gain, solve_dare, zoh,
+    lqr_gain, preview_gains, solve_dare, zoh,
 };
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
 pub use mpc::{

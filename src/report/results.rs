@@ -27,21 +27,23 @@ use crate::vehicle::Point;
 /// 8: the clothoid's `correction_lookahead_max_s` (2.5 s) and curvature trim
 /// (`curvature_trim_filter_s` 0.75 s, `curvature_trim_lag_s` 0.2 s) are new and on by default,
 /// and its left-out `correction_lookahead_factor` is 16; older configs ran without either.
-pub const SCHEMA_VERSION: u32 = 8;
+/// 9: the LQR's optimal preview (`preview.horizon_s`, 2.5 s) is new and on by default; older
+/// LQR configs ran without it.
+pub const SCHEMA_VERSION: u32 = 9;
 
 /// Older versions [`SuiteResults::read`] still accepts: schema 2 wrote the same fields as
 /// untyped JSON, schema 3 left out the clothoid defaults of its day; both are read as they
 /// meant, so shards of an older build still merge.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 7] = [2, 3, 4, 5, 6, 7, SCHEMA_VERSION];
+pub const READABLE_SCHEMA_VERSIONS: [u32; 8] = [2, 3, 4, 5, 6, 7, 8, SCHEMA_VERSION];
 
-/// The schema from which a clothoid config's left-out fields mean today's defaults.
-const CLOTHOID_DEFAULTS_SINCE: u32 = 8;
+/// The schema from which a controller config's left-out fields mean today's defaults.
+const DEFAULTS_SINCE: u32 = 9;
 
 /// A clothoid config of an older schema without `heading` or `correction_lookahead_factor` ran
 /// with that schema's defaults, not today's: before schema 4 the observed heading and no
 /// correction lookahead, in schema 4 a factor of 4, in schema 5 a factor of 8, in schemas 6–7
 /// (which always wrote the factor) 5. Before schema 8 none had a correction-lookahead cap or a
-/// curvature trim. Say so.
+/// curvature trim, and before schema 9 no LQR had the optimal preview. Say so.
 fn name_the_old_defaults(results: &mut Value, schema: u32) {
     let old_factor = match schema {
         ..=3 => 0.0,
@@ -59,6 +61,15 @@ fn name_the_old_defaults(results: &mut Value, schema: u32) {
         else {
             continue;
         };
+        if schema < 9 && ctrl.get("type").and_then(Value::as_str) == Some("lqr") {
+            if let Some(preview) = ctrl
+                .entry("preview")
+                .or_insert_with(|| serde_json::json!({}))
+                .as_object_mut()
+            {
+                preview.entry("horizon_s").or_insert_with(|| 0.0.into());
+            }
+        }
         if ctrl.get("type").and_then(Value::as_str) == Some("clothoid") {
             if schema < 4 {
                 ctrl.entry("heading").or_insert_with(|| "observed".into());
@@ -186,7 +197,7 @@ impl SuiteResults {
                 readable: READABLE_SCHEMA_VERSIONS.to_vec(),
             });
         }
-        if found >= CLOTHOID_DEFAULTS_SINCE {
+        if found >= DEFAULTS_SINCE {
             return serde_json::from_str(&text).map_err(parse_err);
         }
         let mut value: Value = serde_json::from_str(&text).map_err(parse_err)?;

@@ -2,12 +2,15 @@
 
 use crate::support;
 
-use nalgebra::{DMatrix, Point2};
+use std::sync::atomic::AtomicBool;
+
+use nalgebra::{DMatrix, DVector, Point2};
 use support::kinematic::{Plant, run};
 use support::roads;
 use truckbench::control::{
-    ControllerConfig, LqrConfig, SingleTrackModel, expm, lqr_gain, solve_dare, zoh,
+    ControllerConfig, LqrConfig, SingleTrackModel, expm, lqr_gain, preview_gains, solve_dare, zoh,
 };
+use truckbench::sim::{Prepared, Scenario};
 use truckbench::vehicle::Point;
 use truckbench::vehicle::VehicleParams;
 
@@ -145,6 +148,16 @@ fn bad_lqr_fields_are_errors_naming_the_field() {
             serde_json::json!(-0.1),
             "preview.window_s",
         ),
+        (
+            &["preview", "horizon_s"][..],
+            serde_json::json!(-1.0),
+            "preview.horizon_s",
+        ),
+        (
+            &["preview", "horizon_s"][..],
+            serde_json::json!(60.0),
+            "preview.horizon_s",
+        ),
     ] {
         let mut v = base.clone();
         let mut node = &mut v;
@@ -254,4 +267,87 @@ fn shipped_lqr_models_are_the_vehicle_files_models() {
         }
     }
     assert_eq!(seen, 4, "one LQR run per paper road and vehicle");
+}
+
+/// The optimal preview against a batch solution that uses no Riccati recursion for the
+/// trajectory: the command sequence U over 4 s minimising Σ zᵀQz + R·Δu² + z_Tᵀ·P·z_T on the
+/// linear model, from the steady state (z̃ = 0), with the known disturbance −X·(κ_{k+1} − κ_k)
+/// of a curvature ramp 0.5–1.5 s ahead. Its first move is the preview law's.
+#[test]
+fn optimal_preview_gains_give_the_batch_lq_optimum_for_a_curvature_ramp_ahead() {
+    let cfg = config("tractor_4x2");
+    let v = 80.0 / 3.6;
+    let d = cfg.design(v).unwrap();
+    let x_ss = cfg.steady_state_per_curvature(v);
+    let g = preview_gains(&d, &x_ss, cfg.preview_steps());
+    assert_eq!(g.len(), 250);
+    let kappa = |j: usize| 0.005 * ((j as f64 - 50.0) / 100.0).clamp(0.0, 1.0);
+    let law: f64 = g
+        .iter()
+        .enumerate()
+        .map(|(j, gj)| gj * (kappa(j + 1) - kappa(j)))
+        .sum();
+
+    let (n, t) = (d.a.nrows(), 400);
+    // z_k = S_u·U + z_w,k, stacked for k = 1 … T.
+    let mut s_u = DMatrix::<f64>::zeros(n * t, t);
+    let mut z_w = DVector::<f64>::zeros(n * t);
+    let (mut blk, mut zw) = (DMatrix::<f64>::zeros(n, t), DVector::<f64>::zeros(n));
+    for k in 0..t {
+        blk = &d.a * &blk;
+        blk.column_mut(k).axpy(1.0, &d.b.column(0), 1.0);
+        zw = &d.a * &zw - &x_ss * (kappa(k + 1) - kappa(k));
+        s_u.view_mut((n * k, 0), (n, t)).copy_from(&blk);
+        z_w.rows_mut(n * k, n).copy_from(&zw);
+    }
+    let mut q_bar = DMatrix::<f64>::zeros(n * t, n * t);
+    for k in 0..t {
+        let w = if k + 1 == t { &d.p } else { &d.q };
+        q_bar.view_mut((n * k, n * k), (n, n)).copy_from(w);
+    }
+    let qs = &q_bar * &s_u;
+    let h = s_u.transpose() * &qs + DMatrix::<f64>::identity(t, t) * d.r;
+    let f = qs.transpose() * &z_w;
+    let u = h.lu().solve(&(-f)).unwrap();
+    println!("first move: preview law {law:.6e}, batch {:.6e}", u[0]);
+    assert!(
+        law.abs() > 1e-5,
+        "the ramp asks nothing of the first move: {law}"
+    );
+    assert!(
+        (u[0] - law).abs() < 1e-6 * law.abs().max(1e-9) + 1e-12,
+        "{} against {law}",
+        u[0]
+    );
+}
+
+/// Without the optimal preview the LQR steered only from the curvature 0.15 s ahead and left
+/// the tractor's FHWA lane change at 80 km/h by 0.16 m; with it, it starts the change early.
+#[test]
+fn lqr_with_optimal_preview_holds_the_tractors_fhwa_lane_change_at_80_kmh() {
+    let margin = |horizon_s: f64| {
+        let scenario: Scenario = serde_json::from_value(serde_json::json!({
+            "name": "fhwa_lqr",
+            "road": "fhwa_lane_change",
+            "vehicle": "vehicles/tractor_4x2.json",
+            "controller": {
+                "type": "lqr",
+                "model": model("tractor_4x2"),
+                "preview": { "horizon_s": horizon_s }
+            },
+            "speed": { "type": "constant", "kmh": 80 },
+            "seed": 1
+        }))
+        .unwrap();
+        let out = truckbench::sim::run(&Prepared::new(&scenario).unwrap(), &AtomicBool::new(false))
+            .unwrap();
+        let lane = out.metrics.unwrap().lane;
+        let u = &lane.units["tractor"];
+        (u.min_margin_m, u.max_beyond_edge_m)
+    };
+    let (with, without) = (margin(2.5), margin(0.0));
+    println!("margin / beyond the line: with the preview {with:?}, without {without:?}");
+    assert!(without.1 > 0.05, "without the preview: {without:?}");
+    assert_eq!(with.1, 0.0, "with the preview: {with:?}");
+    assert!(with.0 > 0.1, "with the preview: {with:?}");
 }

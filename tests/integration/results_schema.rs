@@ -6,9 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
-use truckbench::control::{ClothoidConfig, ControllerConfig, HeadingSource};
+use truckbench::control::{ClothoidConfig, ControllerConfig, HeadingSource, SingleTrackModel};
 use truckbench::report::results::{READABLE_SCHEMA_VERSIONS, SCHEMA_VERSION, SuiteResults};
 use truckbench::runner::merge_dirs;
+use truckbench::vehicle::VehicleParams;
 
 fn fixture_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/results_schema2")
@@ -152,4 +153,34 @@ fn clothoid_run_without_correction_lookahead_reads_as_the_factor_its_schema_ran_
         (c.correction_lookahead_max_s, c.curvature_trim_filter_s),
         (2.6, 0.75)
     );
+}
+
+/// Before schema 9 no LQR had the optimal preview: an LQR config of schema 8 without
+/// `preview.horizon_s` ran without it, one of today's with the 2.5 s default.
+#[test]
+fn lqr_run_without_a_preview_horizon_reads_as_run_without_the_optimal_preview_before_schema_9() {
+    let mut raw = raw_fixture();
+    let model = SingleTrackModel::from_vehicle(
+        &VehicleParams::from_file(
+            format!("{}/vehicles/tractor_4x2.json", env!("CARGO_MANIFEST_DIR")).as_ref(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    raw["runs"][0]["config"]["controller"] =
+        serde_json::json!({ "type": "lqr", "model": model, "preview": { "window_s": 0.5 } });
+    for (schema, horizon_s) in [(8, 0.0), (SCHEMA_VERSION, 2.5)] {
+        raw["schema_version"] = schema.into();
+        let dir = fresh_dir(&format!("lqr_preview{schema}"));
+        let path = dir.join("results.json");
+        std::fs::write(&path, raw.to_string()).unwrap();
+        let typed = SuiteResults::read(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        match &typed.runs[0].config.controller {
+            ControllerConfig::Lqr(c) => {
+                assert_eq!(c.preview.horizon_s, horizon_s, "schema {schema}")
+            }
+            other => panic!("not the LQR: {other:?}"),
+        }
+    }
 }
