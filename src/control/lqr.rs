@@ -20,8 +20,8 @@
 //! of the curvature under the vehicle, z̃ = z − X·κ, a curvature change from κ_j to κ_{j+1} is
 //! the known disturbance −X·(κ_{j+1} − κ_j), and the optimal command change adds
 //! Σ_j g_j·(κ_{j+1} − κ_j) over the previewed steps, g_j = (R + BᵀPB)⁻¹·Bᵀ·(A_clᵀ)^j·P·X with
-//! A_cl = A − B·K: the feedback gain K is the LQR's, unchanged. The unconstrained MPC over the same
-//! horizon is the same law. With `horizon_s` 0, δ_ss is taken instead from the path curvature
+//! A_cl = A − B·K: the feedback gain K is the LQR's, unchanged. The MPC without active
+//! constraints solves the same problem on its coarser prediction grid. With `horizon_s` 0, δ_ss is taken instead from the path curvature
 //! averaged over a window centred `preview.time_s` ahead (default: the actuator's lag plus delay).
 //!
 //! The trailer of a tractor-semitrailer is not modelled: the tractor model with the cornering
@@ -313,11 +313,13 @@ const MAX_SCHEDULE_POINTS: usize = 200;
 #[serde(deny_unknown_fields, default)]
 pub struct PreviewConfig {
     /// Optimal preview horizon, s; 0 = none (the feed-forward of `time_s` and `window_s`
-    /// instead). Default 2.5 s [ENG], the MPC's horizon: longer than the truck's yaw and
-    /// lateral settling, and the preview gains have decayed to a few per cent of the first by
-    /// then at highway speed. Without it the LQR leaves ISO 3888-1 with every weight of the
-    /// tuning protocol's grids (a 0.35 rad/s actuator must start steering before the gate's
-    /// curvature reaches the truck), and the tractor's FHWA lane change with most of them.
+    /// instead). Default 2.5 s [ENG], the MPC's horizon. The last preview gain is 0.7 % of the
+    /// largest at 25 m/s and 1.6 % at 10 m/s (11 % at 5 m/s, where 2.5 s is 12.5 m), measured on
+    /// the shipped tractor's model: the path beyond would move the command little. Measured on
+    /// the rapier plant at the tuned weights: the tractor's FHWA lane change at 80 km/h +0.19 m
+    /// to the line with it, −0.16 m without. ISO 3888-1 at 35 km/h is lost with every weight of
+    /// the tuning grids either way (best −0.21 m with, −1.12 m without, tractor): the
+    /// unconstrained law asks more steer rate than the 0.35 rad/s the output is limited to.
     pub horizon_s: f64,
     /// Without the optimal preview only: the centre of the window the feed-forward curvature is
     /// averaged over, s ahead of the CG; `null`/absent = the actuator's lag plus delay, the time a
@@ -801,7 +803,14 @@ impl LateralController for Lqr {
         }
         let it = &mut self.core.internals;
         it.curvature_cmd_1pm = Some(kappa_ff);
-        it.lookahead_m = Some(v * self.preview_time_s);
+        // How far ahead the path acts on the command: the optimal preview's horizon, else the
+        // feed-forward window's centre.
+        let ahead_s = if optimal_preview {
+            self.cfg.preview.horizon_s
+        } else {
+            self.preview_time_s
+        };
+        it.lookahead_m = Some(v * ahead_s);
         Ok(self
             .core
             .finish_into(self.history_rad[0] + du, obs, &mut self.history_rad))
