@@ -21,8 +21,9 @@
 //! the known disturbance −X·(κ_{j+1} − κ_j), and the optimal command change adds
 //! Σ_j g_j·(κ_{j+1} − κ_j) over the previewed steps, g_j = (R + BᵀPB)⁻¹·Bᵀ·(A_clᵀ)^j·P·X with
 //! A_cl = A − B·K: the feedback gain K is the LQR's, unchanged. The MPC without active
-//! constraints solves the same problem on its coarser prediction grid. With `horizon_s` 0, δ_ss is taken instead from the path curvature
-//! averaged over a window centred `preview.time_s` ahead (default: the actuator's lag plus delay).
+//! constraints solves the same problem on its coarser prediction grid. With `horizon_s` 0, δ_ss
+//! is taken instead from the path curvature averaged over a window centred `preview.time_s`
+//! ahead (default: the actuator's lag plus delay).
 //!
 //! The trailer of a tractor-semitrailer is not modelled: the tractor model with the cornering
 //! stiffnesses at the coupled static loads is used, and the understeer gradient is the coupled
