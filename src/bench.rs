@@ -470,19 +470,15 @@ impl Bench {
         Ok(rows)
     }
 
-    /// Step-time percentiles of every shipped controller, on the semitrailer (the MPC as a
-    /// scenario runs it there: articulated, about the table's steady state).
+    /// Step-time percentiles of every shipped controller, on the semitrailer (the LQR and the MPC
+    /// as a scenario runs them there: articulated, about the table's steady state).
     fn controller_rows(&self) -> Result<Vec<BenchRow>, RunnerError> {
         let (reference_ns, sim_s) = (self.reference_ns, self.sim_s);
         let never = AtomicBool::new(false);
         let mut rows = Vec::new();
-        // The LQR carries the linear model of the bench vehicle, read off its file.
         let vehicle_file = crate::data::root()
             .map_err(sim::SimError::from)?
             .join("vehicles/tractor_semitrailer.json");
-        let lqr_model = crate::vehicle::VehicleParams::from_file(&vehicle_file)
-            .and_then(|p| crate::control::SingleTrackModel::from_vehicle(&p))
-            .map_err(|e| sim::SimError::Config(e.to_string()))?;
         let controllers: [(&str, serde_json::Value); 7] = [
             (
                 "clothoid (all enhancements)",
@@ -500,11 +496,8 @@ impl Bench {
                 serde_json::json!({"type": "adaptive_pure_pursuit"}),
             ),
             ("stanley", serde_json::json!({"type": "stanley"})),
-            (
-                "lqr",
-                serde_json::json!({"type": "lqr", "model": lqr_model}),
-            ),
-            ("mpc", shipped_mpc(&vehicle_file)?),
+            ("lqr", shipped_model_based("lqr", &vehicle_file)?),
+            ("mpc", shipped_model_based("mpc", &vehicle_file)?),
         ];
         for (label, cfg) in controllers {
             let cfg: ControllerConfig =
@@ -637,10 +630,13 @@ impl Bench {
     }
 }
 
-/// The MPC a scenario with `vehicle_file` and its table runs at the defaults.
-fn shipped_mpc(vehicle_file: &std::path::Path) -> Result<serde_json::Value, RunnerError> {
-    let mut c = serde_json::json!({ "type": "mpc" });
+/// The LQR or MPC (`kind`) a scenario with `vehicle_file` and its table runs at the defaults.
+fn shipped_model_based(
+    kind: &str,
+    vehicle_file: &std::path::Path,
+) -> Result<serde_json::Value, RunnerError> {
+    let mut c = serde_json::json!({ "type": kind });
     sim::complete_model_controller(&mut c, Some(vehicle_file), true, &mut Default::default())
-        .map_err(|e| sim::SimError::Config(format!("mpc: {e}")))?;
+        .map_err(|e| sim::SimError::Config(format!("{kind}: {e}")))?;
     Ok(c)
 }

@@ -69,7 +69,7 @@ impl ControllerConfig {
             Self::AdaptivePurePursuit(c) => Box::new(PurePursuit::adaptive(*c, geom, map)?),
             Self::Stanley(c) => Box::new(Stanley::new(*c, geom)),
             Self::External(c) => Box::new(ExternalController::new(c.clone(), geom)?),
-            Self::Lqr(c) => Box::new(Lqr::new(*c, geom)?),
+            Self::Lqr(c) => Box::new(Lqr::new(*c, geom, map)?),
             Self::Mpc(c) => Box::new(Mpc::new(*c, geom, map)?),
         })
     }
@@ -116,11 +116,13 @@ impl ControllerConfig {
             Self::Clothoid(c) => Some(c.curvature_map),
             Self::PurePursuit(c) => Some(c.curvature_map),
             Self::AdaptivePurePursuit(c) => Some(c.curvature_map),
-            // The MPC reads steady states, not a map, from the table: `lut` there means the same.
-            Self::Mpc(c) => {
-                (c.steady_state == SteadyStateSource::Lut).then_some(CurvatureMapConfig::Lut)
+            // The LQR and the MPC read steady states, not a map, from the table: `lut` there
+            // means the same.
+            Self::Lqr(LqrConfig { steady_state, .. })
+            | Self::Mpc(MpcConfig { steady_state, .. }) => {
+                (*steady_state == SteadyStateSource::Lut).then_some(CurvatureMapConfig::Lut)
             }
-            Self::Stanley(_) | Self::External(_) | Self::Lqr(_) => None,
+            Self::Stanley(_) | Self::External(_) => None,
         }
     }
 

@@ -25,17 +25,32 @@
 //! is taken instead from the path curvature averaged over a window centred `preview.time_s`
 //! ahead (default: the actuator's lag plus delay).
 //!
-//! The trailer of a tractor-semitrailer is not modelled: the tractor model with the cornering
-//! stiffnesses at the coupled static loads is used, and the understeer gradient is the coupled
-//! vehicle's.
+//! The trailer of a tractor-semitrailer is not modelled unless `articulated` is set (as for the
+//! MPC): the tractor model with the cornering stiffnesses at the coupled static loads is used,
+//! and the understeer gradient is the coupled vehicle's. With `articulated` the model is the
+//! linear tractor-semitrailer model of [`super::articulated`], with the articulation Γ and its
+//! rate (by difference over one control period) in the state and its stage weights
+//! (`trailer_weights`); the steady state then has an articulation channel.
+//!
+//! The steady state is taken about as the MPC's (see [`super::steady`]): per channel (heading
+//! error, steer, articulation) with the road's bank, from the linear model or, with
+//! `steady_state: lut`, from the vehicle's measured table. The optimal preview then weighs each
+//! channel's change ahead, Σ_c Σ_j g_{c,j}·(v_{c,j+1} − v_{c,j}) with the channel's basis vector
+//! b_c in place of X; with the model's steady state and a flat road that is the sum above.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use std::sync::Arc;
+
+use super::articulated::TrailerModel;
 use super::baselines::Core;
+use super::steady::{
+    self, DesignModel, MAX_CHANNELS, SteadyStateSource, SteadyStates, TrailerWeights, is_false,
+};
 use super::{
-    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, LateralController,
-    Observation, SteerLimits, invalid, non_negative, positive,
+    CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, CurvatureToSteer,
+    LateralController, Observation, SteerLimits, invalid, non_negative, positive,
 };
 use crate::road::Projection;
 use crate::vehicle::Point;
@@ -176,10 +191,9 @@ const MAX_DELAY_STEPS: usize = 50;
 
 /// Diagonal LQR weights per control step. Units make each term dimensionless. The LQR's
 /// defaults: lateral, heading and steer-rate weights from the tuning protocol
-/// (docs/tuning.md; 0.25 / 40 / 2.5, all three at an end of their grids: with the set's
-/// 0.1 s observation latency and 20 m/s crosswind the loop holds more runs the more it weighs
-/// heading against position), the others engineering values [ENG]. The MPC has its own
-/// ([`LqrWeights::mpc`]).
+/// (docs/tuning.md; 0.5 / 40 / 10 with the articulated model and the table's steady state a
+/// scenario gives; 0.25 / 40 / 2.5 before them), the others engineering values [ENG]. The MPC
+/// has its own ([`LqrWeights::mpc`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LqrWeights {
@@ -200,12 +214,12 @@ pub struct LqrWeights {
 impl Default for LqrWeights {
     fn default() -> Self {
         Self {
-            lateral_per_m2: 0.25,
+            lateral_per_m2: 0.5,
             lateral_rate_s2_per_m2: 0.1,
             heading_per_rad2: 40.0,
             heading_rate_s2_per_rad2: 1.0,
             steer_per_rad2: 1.0,
-            steer_rate_s2_per_rad2: 2.5,
+            steer_rate_s2_per_rad2: 10.0,
         }
     }
 }
@@ -367,6 +381,25 @@ pub struct LqrConfig {
     pub preview: PreviewConfig,
     #[serde(default)]
     pub limits: SteerLimits,
+    /// Design with the articulated tractor-semitrailer model (`trailer`) instead of the
+    /// tractor's single-track model. Default false for a config on its own; a scenario whose
+    /// vehicle has a trailer writes true (and the trailer) when the field is left out, as for
+    /// the MPC.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub articulated: bool,
+    /// The trailer of the articulated model (numbers from `TrailerModel::from_vehicle`); a
+    /// suite scenario with `articulated` may leave it out: the suite loader fills in its
+    /// vehicle file's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trailer: Option<TrailerModel>,
+    /// Extra stage weights of the articulated model.
+    #[serde(default, skip_serializing_if = "TrailerWeights::is_default")]
+    pub trailer_weights: TrailerWeights,
+    /// The steady state the LQR regulates about (`model` or `lut`, as for the MPC). Default
+    /// `model` for a config on its own; a scenario with a table writes `lut` when the field is
+    /// left out.
+    #[serde(default, skip_serializing_if = "SteadyStateSource::is_model")]
+    pub steady_state: SteadyStateSource,
 }
 
 /// The discrete design at one speed: z_{k+1} = A·z_k + B·Δu_k, z = [e_y, ė_y, e_ψ, ė_ψ, δ,
@@ -402,6 +435,11 @@ impl LqrConfig {
                 ),
             ));
         }
+        steady::validate_trailer(
+            self.articulated,
+            self.trailer.as_ref(),
+            &self.trailer_weights,
+        )?;
         self.limits.validate("limits")
     }
 
@@ -412,49 +450,67 @@ impl LqrConfig {
         }
     }
 
+    /// The linear model the LQR designs with.
+    fn design_model(&self) -> DesignModel<'_> {
+        DesignModel {
+            model: &self.model,
+            trailer: self.trailer.as_ref().filter(|_| self.articulated),
+            weights: &self.weights,
+            trailer_weights: &self.trailer_weights,
+        }
+    }
+
     /// Discretise the augmented model at `speed_mps` and solve its Riccati equation.
     pub fn design(&self, speed_mps: f64) -> Result<LqrDesign, ControlError> {
-        design(
-            &self.model,
-            &self.weights,
+        let (a, b, q) = self.design_model().continuous(speed_mps, 1.0)?;
+        design_of(
+            &a,
+            &b,
+            &q,
+            self.weights.steer_rate_s2_per_rad2,
             speed_mps,
             CONTROL_PERIOD_S,
             self.model.delay_steps(),
         )
     }
 
-    /// X = ∂z_ss/∂κ at `speed_mps`: the augmented state's steady state per unit curvature
-    /// (heading error e_ψ,ss, and δ_ss for the steer and every past command).
-    pub fn steady_state_per_curvature(&self, speed_mps: f64) -> DVector<f64> {
-        let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
-        let n_history = self.model.delay_steps().max(1);
-        let mut x = DVector::from_element(5 + n_history, steer);
-        x[0] = 0.0;
-        x[1] = 0.0;
-        x[2] = heading;
-        x[3] = 0.0;
-        x
+    /// The steady-state channels' basis vectors b_c in the augmented state: heading error e_ψ;
+    /// steer, which moves δ and every past command together; the articulation Γ when
+    /// articulated.
+    pub fn channels(&self) -> Vec<DVector<f64>> {
+        let model = self.design_model();
+        let nx = if model.trailer.is_some() { 7 } else { 5 };
+        let n = nx + self.model.delay_steps().max(1);
+        let mut heading = DVector::zeros(n);
+        heading[2] = 1.0;
+        let mut steer = DVector::zeros(n);
+        steer.rows_mut(nx - 1, n - nx + 1).fill(1.0);
+        let mut c = vec![heading, steer];
+        if model.trailer.is_some() {
+            let mut gamma = DVector::zeros(n);
+            gamma[4] = 1.0;
+            c.push(gamma);
+        }
+        c
+    }
+
+    /// X = ∂z_ss/∂κ at `speed_mps`: the linear model's steady state per unit curvature in the
+    /// augmented state, Σ_c σ_c·b_c.
+    pub fn steady_state_per_curvature(&self, speed_mps: f64) -> Result<DVector<f64>, ControlError> {
+        let sigma = self.design_model().steady_state_per_curvature(speed_mps)?;
+        Ok(self
+            .channels()
+            .iter()
+            .zip(&sigma)
+            .fold(DVector::zeros(self.channels()[0].len()), |x, (b, s)| {
+                x + b * *s
+            }))
     }
 
     /// Control steps of the optimal preview.
     pub fn preview_steps(&self) -> usize {
         (self.preview.horizon_s / CONTROL_PERIOD_S).round() as usize
     }
-}
-
-/// The augmented design of `model` at one speed, sampled every `dt_s` with a chain of
-/// `delay_steps` past commands (at least one: the previous command, which the input Δu
-/// changes). The rate weight is per (δ̇·dt)², so it means the same at any `dt_s`.
-pub(super) fn design(
-    model: &SingleTrackModel,
-    w: &LqrWeights,
-    speed_mps: f64,
-    dt_s: f64,
-    d: usize,
-) -> Result<LqrDesign, ControlError> {
-    let (ac, bc) = model.continuous(speed_mps);
-    let q = DMatrix::from_diagonal(&DVector::from_row_slice(&w.state_weights()));
-    design_of(&ac, &bc, &q, w.steer_rate_s2_per_rad2, speed_mps, dt_s, d)
 }
 
 /// The augmented design of any continuous model ẋ = A·x + B·u whose last state is the road-wheel
@@ -500,8 +556,9 @@ pub(super) fn design_of(
 }
 
 /// The optimal preview gains g_j = (R + BᵀPB)⁻¹·Bᵀ·(A_clᵀ)^j·P·X, j = 0 … n − 1, of `design`
-/// with the steady state per unit curvature `x_ss` (see the module documentation): the command
-/// change adds Σ_j g_j·(κ_{j+1} − κ_j) over the previewed steps.
+/// with the steady state per unit curvature `x_ss` (X, or one channel's basis vector b_c; see
+/// the module documentation): the command change adds Σ_j g_j·(κ_{j+1} − κ_j) over the
+/// previewed steps.
 pub fn preview_gains(design: &LqrDesign, x_ss: &DVector<f64>, n: usize) -> Vec<f64> {
     let LqrDesign { a, b, p, k, r, .. } = design;
     let a_cl_t = (a - b * k.transpose()).transpose();
@@ -629,17 +686,27 @@ pub struct Lqr {
     cfg: LqrConfig,
     speeds_mps: Vec<f64>,
     gains: Vec<Vec<f64>>,
-    /// Per design speed, the optimal preview's weights on the curvature samples
+    /// Per design speed, the linear model's steady state per curvature, per channel.
+    sigma: Vec<Vec<f64>>,
+    /// Per design speed and channel, the optimal preview's weights on the channel's samples
     /// ([`preview_sample_weights`]); empty without the optimal preview.
-    preview_weights: Vec<Vec<f64>>,
+    preview_weights: Vec<Vec<Vec<f64>>>,
+    steady: SteadyStates,
     /// u_{k−1}, …, u_{k−d}: the controller's own saturated outputs.
     history_rad: Vec<f64>,
+    /// The articulation at the previous step, for its rate (articulated model only).
+    prev_articulation_rad: Option<f64>,
     preview_time_s: f64,
     core: Core,
 }
 
 impl Lqr {
-    pub fn new(cfg: LqrConfig, geom: &ControlGeometry) -> Result<Self, ControlError> {
+    /// `lut` is the vehicle's table, which `steady_state: lut` needs.
+    pub fn new(
+        cfg: LqrConfig,
+        geom: &ControlGeometry,
+        lut: Option<Arc<dyn CurvatureToSteer>>,
+    ) -> Result<Self, ControlError> {
         cfg.validate()?;
         check_wheelbase(&cfg.model, geom)?;
         let speeds_mps = cfg.schedule.speeds();
@@ -651,16 +718,22 @@ impl Lqr {
             .iter()
             .map(|d| d.k.iter().copied().collect())
             .collect();
+        let sigma = speeds_mps
+            .iter()
+            .map(|&v| cfg.design_model().steady_state_per_curvature(v))
+            .collect::<Result<Vec<_>, _>>()?;
         let n_preview = cfg.preview_steps();
+        let channels = cfg.channels();
         let preview_weights = if n_preview == 0 {
             Vec::new()
         } else {
             designs
                 .iter()
-                .zip(&speeds_mps)
-                .map(|(d, &v)| {
-                    let g = preview_gains(d, &cfg.steady_state_per_curvature(v), n_preview);
-                    preview_sample_weights(&g)
+                .map(|d| {
+                    channels
+                        .iter()
+                        .map(|b| preview_sample_weights(&preview_gains(d, b, n_preview)))
+                        .collect()
                 })
                 .collect()
         };
@@ -670,11 +743,14 @@ impl Lqr {
                 .preview
                 .time_s
                 .unwrap_or(cfg.model.steer_lag_s + cfg.model.steer_delay_s),
+            steady: SteadyStates::new(&cfg.design_model(), cfg.steady_state, lut)?,
             cfg,
             speeds_mps,
             gains,
+            sigma,
             preview_weights,
             history_rad: vec![f64::NAN; n_history],
+            prev_articulation_rad: None,
             core: Core::new(cfg.limits),
         })
     }
@@ -687,39 +763,84 @@ impl Lqr {
         }
     }
 
-    /// The optimal preview's command change: the curvature samples from station `s_m` on,
-    /// weighted at the speed's blend of the design speeds around it.
-    fn preview_command(&self, obs: &Observation, s_m: f64, speed_mps: f64) -> f64 {
+    /// Σ_i Σ_c weight(i, c)·v_c(s_i) over the steady-state channels v_c at the stations s_i,
+    /// and whether the table saturated at one of them.
+    fn weighted_steady(
+        &self,
+        obs: &Observation,
+        stations: impl Iterator<Item = f64>,
+        speed_mps: f64,
+        sigma: &[f64],
+        weight: impl Fn(usize, usize) -> f64,
+    ) -> (f64, bool) {
+        let design_v = speed_mps.max(self.cfg.schedule.min_speed_mps);
+        let mut values = [0.0; MAX_CHANNELS];
+        let values = &mut values[..sigma.len()];
+        let (mut sum, mut saturated) = (0.0, false);
+        for (i, s) in stations.enumerate() {
+            saturated |= self.steady.at(obs.road, design_v, s, sigma, values);
+            sum += values
+                .iter()
+                .enumerate()
+                .map(|(c, x)| weight(i, c) * x)
+                .sum::<f64>();
+        }
+        (sum, saturated)
+    }
+
+    /// The optimal preview's command change: each channel's steady state sampled from station
+    /// `s_m` on, weighted at the speed's blend of the design speeds around it; and whether the
+    /// table saturated at a sample.
+    fn preview_command(
+        &self,
+        obs: &Observation,
+        s_m: f64,
+        speed_mps: f64,
+        sigma: &[f64],
+    ) -> (f64, bool) {
         let Some(first) = self.preview_weights.first() else {
-            return 0.0;
+            return (0.0, false);
         };
         let (lo, hi, t) = bracket(&self.speeds_mps, speed_mps);
         let ds = speed_mps * CONTROL_PERIOD_S * PREVIEW_STRIDE as f64;
-        let end = obs.road.length_m();
-        (0..first.len())
-            .map(|i| {
-                let w = self.preview_weights[lo][i] * (1.0 - t) + self.preview_weights[hi][i] * t;
-                w * obs
-                    .road
-                    .eval_plan((s_m + i as f64 * ds).min(end))
-                    .curvature_1pm
-            })
-            .sum()
+        let stations = (0..first[0].len()).map(|i| s_m + i as f64 * ds);
+        let (w_lo, w_hi) = (&self.preview_weights[lo], &self.preview_weights[hi]);
+        self.weighted_steady(obs, stations, speed_mps, sigma, |i, c| {
+            w_lo[c][i] * (1.0 - t) + w_hi[c][i] * t
+        })
     }
 
-    /// Mean path curvature over the preview window centred v·τ ahead of station `s_m`.
+    /// The stations of the preview window centred v·τ ahead of station `s_m`.
+    fn window_stations(&self, s_m: f64, speed_mps: f64) -> impl Iterator<Item = f64> + use<> {
+        let (w, tau) = (self.cfg.preview.window_s, self.preview_time_s);
+        (0..PREVIEW_SAMPLES).map(move |i| {
+            let f = i as f64 / (PREVIEW_SAMPLES - 1) as f64 - 0.5;
+            s_m + (speed_mps * (tau + f * w)).max(0.0)
+        })
+    }
+
+    /// Mean steady steer over the preview window, and whether the table saturated in it.
+    fn preview_steer(
+        &self,
+        obs: &Observation,
+        s_m: f64,
+        speed_mps: f64,
+        sigma: &[f64],
+    ) -> (f64, bool) {
+        let stations = self.window_stations(s_m, speed_mps);
+        let mean = 1.0 / PREVIEW_SAMPLES as f64;
+        self.weighted_steady(obs, stations, speed_mps, sigma, |_, c| {
+            if c == 1 { mean } else { 0.0 }
+        })
+    }
+
+    /// Mean path curvature over the preview window (the `curvature_cmd` internal).
     fn preview_curvature(&self, obs: &Observation, s_m: f64, speed_mps: f64) -> f64 {
-        let w = self.cfg.preview.window_s;
-        let sum: f64 = (0..PREVIEW_SAMPLES)
-            .map(|i| {
-                let f = i as f64 / (PREVIEW_SAMPLES - 1) as f64 - 0.5;
-                let ahead = (speed_mps * (self.preview_time_s + f * w)).max(0.0);
-                obs.road
-                    .eval_plan((s_m + ahead).min(obs.road.length_m()))
-                    .curvature_1pm
-            })
-            .sum();
-        sum / PREVIEW_SAMPLES as f64
+        let end = obs.road.length_m();
+        self.window_stations(s_m, speed_mps)
+            .map(|s| obs.road.eval_plan(s.min(end)).curvature_1pm)
+            .sum::<f64>()
+            / PREVIEW_SAMPLES as f64
     }
 }
 
@@ -780,26 +901,49 @@ impl LateralController for Lqr {
         let v = obs.speed_mps.abs();
         let kappa_now = obs.road.eval_plan(pr.s_m).curvature_1pm;
         let optimal_preview = !self.preview_weights.is_empty();
-        let kappa_ff = if optimal_preview {
-            kappa_now
-        } else {
-            self.preview_curvature(obs, pr.s_m, v)
-        };
         let design_v = v.max(self.cfg.schedule.min_speed_mps);
-        let (_, heading_ss) = self.cfg.model.steady_state(design_v, kappa_now);
-        let (steer_ff, _) = self.cfg.model.steady_state(design_v, kappa_ff);
+        let (lo, hi, t) = bracket(&self.speeds_mps, v);
+        let mut sigma = [0.0; MAX_CHANNELS];
+        let sigma = &mut sigma[..self.sigma[0].len()];
+        for (c, s) in sigma.iter_mut().enumerate() {
+            *s = (1.0 - t) * self.sigma[lo][c] + t * self.sigma[hi][c];
+        }
+        let mut now = [0.0; MAX_CHANNELS];
+        let now = &mut now[..sigma.len()];
+        let mut saturated = self.steady.at(obs.road, design_v, pr.s_m, sigma, now);
+        let (steer_ff, kappa_ff, mut du) = if optimal_preview {
+            let (du, sat) = self.preview_command(obs, pr.s_m, v, sigma);
+            saturated |= sat;
+            (now[1], kappa_now, du)
+        } else {
+            let (steer, sat) = self.preview_steer(obs, pr.s_m, v, sigma);
+            saturated |= sat;
+            (steer, self.preview_curvature(obs, pr.s_m, v), 0.0)
+        };
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
         }
-        let mut k = [0.0; 5 + MAX_DELAY_STEPS];
-        let k = &mut k[..5 + self.history_rad.len()];
+        let articulated = now.len() > 2;
+        let nx = if articulated { 7 } else { 5 };
+        let mut k = [0.0; 7 + MAX_DELAY_STEPS];
+        let k = &mut k[..nx + self.history_rad.len()];
         self.gain(v, k);
-        let state = error_state(obs, &pr, kappa_now, heading_ss, steer_ff);
-        let mut du = self.preview_command(obs, pr.s_m, v);
-        for (z, g) in state.iter().zip(&k[..5]) {
+        let e = error_state(obs, &pr, kappa_now, now[0], steer_ff);
+        let mut state = [0.0; 7];
+        state[..4].copy_from_slice(&e[..4]);
+        state[nx - 1] = e[4];
+        if articulated {
+            let rate = self
+                .prev_articulation_rad
+                .map_or(0.0, |g| (obs.articulation_rad - g) / CONTROL_PERIOD_S);
+            state[4] = obs.articulation_rad - now[2];
+            state[5] = rate;
+            self.prev_articulation_rad = Some(obs.articulation_rad);
+        }
+        for (z, g) in state[..nx].iter().zip(&k[..nx]) {
             du -= z * g;
         }
-        for (h, g) in self.history_rad.iter().zip(&k[5..]) {
+        for (h, g) in self.history_rad.iter().zip(&k[nx..]) {
             du -= (h - steer_ff) * g;
         }
         let it = &mut self.core.internals;
@@ -812,6 +956,7 @@ impl LateralController for Lqr {
             self.preview_time_s
         };
         it.lookahead_m = Some(v * ahead_s);
+        it.lut_saturated = saturated;
         Ok(self
             .core
             .finish_into(self.history_rad[0] + du, obs, &mut self.history_rad))

@@ -19,6 +19,7 @@ mod lqr;
 mod maps;
 mod mpc;
 pub mod speed;
+mod steady;
 
 pub use articulated::TrailerModel;
 pub use baselines::{
@@ -56,7 +57,5 @@ pub use lqr::{
     lqr_gain, preview_gains, solve_dare, zoh,
 };
 pub use maps::{CurvatureMapConfig, CurvatureToSteer, KinematicMap, SteerLookup, UndersteerMap};
-pub use mpc::{
-    Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, SteadyStateSource, TrailerWeights,
-    unconstrained_optimum,
-};
+pub use mpc::{Mpc, MpcConfig, MpcHorizon, MpcProblem, MpcQp, unconstrained_optimum};
+pub use steady::{SteadyStateSource, TrailerWeights};

@@ -40,15 +40,17 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::articulated::{self, TrailerModel};
+use super::articulated::TrailerModel;
 use super::baselines::Core;
 use super::lqr::{self, LqrDesign, LqrWeights, SingleTrackModel, SpeedSchedule};
+use super::steady::{
+    self, DesignModel, MAX_CHANNELS, SteadyStateSource, SteadyStates, TrailerWeights, is_false,
+};
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, CurvatureToSteer,
-    LateralController, Observation, SteerLimits, invalid, non_negative,
+    LateralController, Observation, SteerLimits, invalid,
 };
-use crate::road::{Projection, wrap_angle};
-use crate::units::G_MPS2;
+use crate::road::Projection;
 use crate::vehicle::Point;
 
 /// The prediction horizon.
@@ -146,55 +148,6 @@ pub struct MpcConfig {
     pub steady_state: SteadyStateSource,
 }
 
-/// Where the MPC's steady state comes from (see [`MpcConfig::steady_state`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SteadyStateSource {
-    #[default]
-    Model,
-    Lut,
-}
-
-impl SteadyStateSource {
-    fn is_model(&self) -> bool {
-        *self == Self::Model
-    }
-}
-
-fn is_false(b: &bool) -> bool {
-    !*b
-}
-
-/// Stage weights on the trailer, per control period like [`LqrWeights`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TrailerWeights {
-    /// On the trailer axle's lateral error e_y − (c₁ + e₂)·e_ψ + e₂·Γ (about its steady
-    /// offtracking: the articulation's from the path's mean curvature over the trailer's length
-    /// behind the tractor, the heading's from the curvature at the tractor's station), 1/m²;
-    /// 0.3 [ENG]. Semitrailer with the LUT's steady state, trailer's margin on ISO 3888-1 at
-    /// 35 km/h / the FHWA lane change at 80 km/h: 0 → +0.18 / −0.09 m, 0.3 → +0.18 / −0.07 m,
-    /// 1 → +0.11 / −0.04 m, 3 → −0.05 / +0.003 m; no weight holds both.
-    pub trailer_lateral_per_m2: f64,
-    /// On Γ̇², s²/rad²; 1 [ENG] (0 … 3 changed the lane-change margins by ≤ 0.002 m).
-    pub articulation_rate_s2_per_rad2: f64,
-}
-
-impl Default for TrailerWeights {
-    fn default() -> Self {
-        Self {
-            trailer_lateral_per_m2: 0.3,
-            articulation_rate_s2_per_rad2: 1.0,
-        }
-    }
-}
-
-impl TrailerWeights {
-    fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-}
-
 fn default_max_iterations() -> u32 {
     50
 }
@@ -223,23 +176,10 @@ impl MpcConfig {
                 format!("{} is not in 1 … 1000", self.max_iterations),
             ));
         }
-        match (&self.trailer, self.articulated) {
-            (Some(t), _) => t.validate()?,
-            (None, true) => {
-                return Err(invalid(
-                    "trailer",
-                    "`articulated` needs the trailer's model (a suite fills it in from a vehicle file with a trailer)",
-                ));
-            }
-            (None, false) => {}
-        }
-        non_negative(
-            "trailer_weights.trailer_lateral_per_m2",
-            self.trailer_weights.trailer_lateral_per_m2,
-        )?;
-        non_negative(
-            "trailer_weights.articulation_rate_s2_per_rad2",
-            self.trailer_weights.articulation_rate_s2_per_rad2,
+        steady::validate_trailer(
+            self.articulated,
+            self.trailer.as_ref(),
+            &self.trailer_weights,
         )?;
         self.limits.validate("limits")
     }
@@ -261,39 +201,14 @@ impl MpcConfig {
         if self.articulated { 8 } else { 6 }
     }
 
-    /// The continuous model and its stage weights per control period times `scale`.
-    fn continuous(
-        &self,
-        speed_mps: f64,
-        scale: f64,
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), ControlError> {
-        let w = self.weights.state_weights().map(|x| x * scale);
-        let Some(tr) = self.articulated_trailer() else {
-            let (a, b) = self.model.continuous(speed_mps);
-            return Ok((a, b, DMatrix::from_diagonal(&DVector::from_row_slice(&w))));
-        };
-        let (a, b) = articulated::continuous(&self.model, tr, speed_mps).ok_or_else(|| {
-            invalid(
-                "trailer",
-                format!("singular articulated model at {speed_mps} m/s"),
-            )
-        })?;
-        let tw = &self.trailer_weights;
-        // [e_y, ė_y, e_ψ, ė_ψ, Γ, Γ̇, δ].
-        let mut q = DMatrix::from_diagonal(&DVector::from_row_slice(&[
-            w[0],
-            w[1],
-            w[2],
-            w[3],
-            0.0,
-            tw.articulation_rate_s2_per_rad2 * scale,
-            w[4],
-        ]));
-        let e2 = tr.axle_behind_hitch_m;
-        let h =
-            DVector::from_row_slice(&[1.0, 0.0, -(tr.hitch_behind_cg_m + e2), 0.0, e2, 0.0, 0.0]);
-        q += &h * h.transpose() * (tw.trailer_lateral_per_m2 * scale);
-        Ok((a, b, q))
+    /// The linear model the MPC predicts with.
+    fn design_model(&self) -> DesignModel<'_> {
+        DesignModel {
+            model: &self.model,
+            trailer: self.articulated_trailer(),
+            weights: &self.weights,
+            trailer_weights: &self.trailer_weights,
+        }
     }
 
     /// The condensed QP at one speed, with the Riccati solution of the prediction model as the
@@ -322,7 +237,7 @@ impl MpcConfig {
 
     fn design_at(&self, speed_mps: f64, dt_s: f64) -> Result<LqrDesign, ControlError> {
         let k = dt_s / CONTROL_PERIOD_S;
-        let (a, b, q) = self.continuous(speed_mps, k)?;
+        let (a, b, q) = self.design_model().continuous(speed_mps, k)?;
         lqr::design_of(
             &a,
             &b,
@@ -353,21 +268,9 @@ impl MpcConfig {
     }
 
     /// The linear model's steady state per unit path curvature, per channel (heading error,
-    /// steer, articulation). Single-track: the LQR's (the steer from the whole vehicle's
-    /// understeer gradient); articulated: the articulated model's own.
+    /// steer, articulation).
     pub fn steady_state_per_curvature(&self, speed_mps: f64) -> Result<Vec<f64>, ControlError> {
-        let Some(tr) = self.articulated_trailer() else {
-            let (steer, heading) = self.model.steady_state(speed_mps, 1.0);
-            return Ok(vec![heading, steer]);
-        };
-        let (heading, gamma, steer) = articulated::steady_state(&self.model, tr, speed_mps, 1.0)
-            .ok_or_else(|| {
-                invalid(
-                    "trailer",
-                    format!("no articulated steady state at {speed_mps} m/s"),
-                )
-            })?;
-        Ok(vec![heading, steer, gamma])
+        self.design_model().steady_state_per_curvature(speed_mps)
     }
 }
 
@@ -654,19 +557,13 @@ struct GridPoint {
     problem: MpcProblem,
 }
 
-/// The speed the kinematic part of the steady state is taken at (its slip part is K·v²·κ,
-/// 1e-5 of the kinematic part here).
-const KINEMATIC_SPEED_MPS: f64 = 0.1;
-
 /// The MPC controller.
 pub struct Mpc {
     cfg: MpcConfig,
     speeds_mps: Vec<f64>,
     grid: Vec<GridPoint>,
     qp: MpcQp,
-    /// The measured table, when the steady state is the LUT's, and the point it is read at.
-    lut: Option<Arc<dyn CurvatureToSteer>>,
-    cg: Point,
+    steady: SteadyStates,
     channels: Vec<DVector<f64>>,
     /// u_{k−1}, …, u_{k−d−1}: the controller's own outputs, newest first (d + 1 of them: the
     /// delay prediction needs the command acting before the oldest in flight).
@@ -677,14 +574,10 @@ pub struct Mpc {
     /// the horizon's points, the state, the model's steady state per curvature.
     h: DMatrix<f64>,
     q: Vec<f64>,
-    steady: Vec<f64>,
+    horizon_steady: Vec<f64>,
     z: Vec<f64>,
     z_next: Vec<f64>,
     sigma: Vec<f64>,
-    kinematic: Vec<f64>,
-    /// Tractor CG to trailer axle, m, when articulated: the length the articulation channel's
-    /// curvature is averaged over.
-    trailer_length_m: Option<f64>,
     core: Core,
 }
 
@@ -696,15 +589,7 @@ impl Mpc {
     ) -> Result<Self, ControlError> {
         cfg.validate()?;
         lqr::check_wheelbase(&cfg.model, geom)?;
-        let lut = match cfg.steady_state {
-            SteadyStateSource::Model => None,
-            SteadyStateSource::Lut => Some(lut.ok_or_else(|| {
-                invalid(
-                    "steady_state",
-                    "`lut` needs the vehicle's curvature-to-steer table (the scenario's `lut`)",
-                )
-            })?),
-        };
+        let steady = SteadyStates::new(&cfg.design_model(), cfg.steady_state, lut)?;
         let speeds_mps = cfg.schedule.speeds();
         let grid = speeds_mps
             .iter()
@@ -736,74 +621,18 @@ impl Mpc {
             h: first.problem.h.clone(),
             grid,
             qp,
-            lut,
-            cg: cfg.tracking_point(),
+            steady,
             history_rad: vec![f64::NAN; delay + 1],
             prev_articulation_rad: None,
             q: vec![0.0; steps],
-            steady: vec![0.0; channels.len() * (steps + 1)],
+            horizon_steady: vec![0.0; channels.len() * (steps + 1)],
             z: vec![0.0; n],
             z_next: vec![0.0; n],
             sigma: vec![0.0; channels.len()],
-            kinematic: cfg.steady_state_per_curvature(KINEMATIC_SPEED_MPS)?,
-            trailer_length_m: cfg
-                .articulated_trailer()
-                .map(|tr| tr.hitch_behind_cg_m + tr.axle_behind_hitch_m),
             channels,
             core: Core::new(cfg.limits),
             cfg,
         })
-    }
-
-    /// The steady-state channel values (heading error, steer, articulation) at station `s_m`,
-    /// and whether the table saturated. A steady state is a kinematic part, set by the path
-    /// curvature κ, plus a slip part, set by the lateral force the tyres carry: on a road banked
-    /// by e that is the force of κ_eff = κ − g·e/(√(1 + e²)·v²) (the bank's gravity carries the
-    /// rest), as the clothoid controller's sideslip feed-forward has it.
-    fn steady_at(
-        &self,
-        road: &crate::road::Road,
-        speed_mps: f64,
-        s_m: f64,
-        out: &mut [f64],
-    ) -> bool {
-        let rp = road.eval(s_m.min(road.length_m()));
-        let (kappa, e) = (rp.curvature_1pm, rp.superelevation);
-        let bank_1pm = G_MPS2 * e / ((1.0 + e * e).sqrt() * speed_mps * speed_mps);
-        // The trailer's articulation follows the curvature the combination has driven over,
-        // not the curvature under the tractor: its channel takes the path's mean curvature over
-        // the trailer's length behind (ψ(s) − ψ(s − L))/L, which on a constant curve is κ.
-        let kappa_behind = match self.trailer_length_m {
-            Some(l) if rp.s_m > 1.0 => {
-                let l = l.min(rp.s_m);
-                wrap_angle(rp.heading_rad - road.eval(rp.s_m - l).heading_rad) / l
-            }
-            _ => kappa,
-        };
-        for (c, ((o, s), k)) in out
-            .iter_mut()
-            .zip(&self.sigma)
-            .zip(&self.kinematic)
-            .enumerate()
-        {
-            let kc = if c == ARTICULATION_CHANNEL {
-                kappa_behind
-            } else {
-                kappa
-            };
-            *o = k * kc + (s - k) * (kc - bank_1pm);
-        }
-        let kappa_eff = kappa - bank_1pm;
-        let Some(lut) = &self.lut else {
-            return false;
-        };
-        let look = lut.steer_for(&self.cg, speed_mps, kappa_eff);
-        out[1] = look.steer_rad + self.kinematic[1] * (kappa - kappa_eff);
-        // The heading error of a body whose velocity runs along the path is minus its sideslip.
-        if let Some(beta) = lut.steady_sideslip_rad(&self.cg, speed_mps, kappa_eff) {
-            out[0] = -beta + self.kinematic[0] * (kappa - kappa_eff);
-        }
-        look.saturated
     }
 
     /// z̃ now, about the steady state `now` here: the LQR's error state, with the articulation
@@ -833,11 +662,6 @@ impl Mpc {
     }
 }
 
-/// Steady-state channels at most: heading error, steer, articulation.
-const MAX_CHANNELS: usize = 3;
-/// Index of the articulation among the steady-state channels (see [`MpcConfig::channels`]).
-const ARTICULATION_CHANNEL: usize = 2;
-
 impl LateralController for Mpc {
     fn step(&mut self, obs: &Observation) -> Result<f64, ControlError> {
         let pr = self.core.locate(obs, obs.body_heading_rad)?;
@@ -853,17 +677,20 @@ impl LateralController for Mpc {
         }
         let nc = self.channels.len();
         let (mut prev, mut next) = ([0.0; MAX_CHANNELS], [0.0; MAX_CHANNELS]);
-        let mut saturated = self.steady_at(obs.road, design_v, pr.s_m, &mut prev[..nc]);
+        let mut saturated =
+            self.steady
+                .at(obs.road, design_v, pr.s_m, &self.sigma, &mut prev[..nc]);
         self.measure(obs, &pr, &prev[..nc]);
         // Over the delay, with the commands in flight (oldest first).
         let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
         let delay = self.history_rad.len() - 1;
         for i in 0..delay {
             let du = self.history_rad[delay - 1 - i] - self.history_rad[delay - i];
-            saturated |= self.steady_at(
+            saturated |= self.steady.at(
                 obs.road,
                 design_v,
                 station_at((i + 1) as f64 * CONTROL_PERIOD_S),
+                &self.sigma,
                 &mut next[..nc],
             );
             let z = &self.z;
@@ -891,18 +718,20 @@ impl LateralController for Mpc {
         let points = self.cfg.horizon.steps + 1;
         for j in 0..points {
             let s_m = station_at(delay_s + j as f64 * self.cfg.horizon.step_s);
-            saturated |= self.steady_at(obs.road, design_v, s_m, &mut next[..nc]);
+            saturated |= self
+                .steady
+                .at(obs.road, design_v, s_m, &self.sigma, &mut next[..nc]);
             for (c, x) in next[..nc].iter().enumerate() {
-                self.steady[c * points + j] = *x;
+                self.horizon_steady[c * points + j] = *x;
             }
         }
         let (g_lo, g_hi) = (&self.grid[lo], &self.grid[hi]);
         let u_prev = self.history_rad[0];
         self.q.fill(0.0);
         g_lo.problem
-            .add_linear_term(&self.z, &self.steady, u_prev, 1.0 - t, &mut self.q);
+            .add_linear_term(&self.z, &self.horizon_steady, u_prev, 1.0 - t, &mut self.q);
         g_hi.problem
-            .add_linear_term(&self.z, &self.steady, u_prev, t, &mut self.q);
+            .add_linear_term(&self.z, &self.horizon_steady, u_prev, t, &mut self.q);
         for ((h, a), b) in self.h.iter_mut().zip(&g_lo.problem.h).zip(&g_hi.problem.h) {
             *h = (1.0 - t) * a + t * b;
         }

@@ -627,10 +627,10 @@ fn fill_linear_model(
 /// The model-based controllers' scenario defaults, written into the controller's config so the
 /// run's config says what ran: an `lqr` or `mpc` without `model` gets the vehicle file's
 /// ([`SingleTrackModel::from_vehicle`]: the file as the controllers know it, before any
-/// disturbance). An `mpc` without `articulated` predicts with the articulated model when the
+/// disturbance). One without `articulated` designs with the articulated model when the
 /// vehicle has a trailer, and one without `steady_state` regulates about the table's steady
 /// state when the scenario has a table: the combination the leaderboard measured best (README,
-/// "Baselines"). An articulated `mpc` without `trailer` gets the file's
+/// "Baselines"). An articulated one without `trailer` gets the file's
 /// ([`TrailerModel::from_vehicle`]). Each file is read once; errors start with the field.
 pub(crate) fn complete_model_controller(
     c: &mut Value,
@@ -639,13 +639,13 @@ pub(crate) fn complete_model_controller(
     models: &mut LinearModels,
 ) -> Result<(), String> {
     let kind = c.get("type").and_then(Value::as_str);
-    let is_mpc = kind == Some("mpc");
-    let needs_model = matches!(kind, Some("lqr" | "mpc")) && c.get("model").is_none();
-    let open_articulated = is_mpc && c.get("articulated").is_none();
-    let needs_trailer = is_mpc
+    let model_based = matches!(kind, Some("lqr" | "mpc"));
+    let needs_model = model_based && c.get("model").is_none();
+    let open_articulated = model_based && c.get("articulated").is_none();
+    let needs_trailer = model_based
         && c.get("articulated").and_then(Value::as_bool) == Some(true)
         && c.get("trailer").is_none();
-    if is_mpc && has_lut && c.get("steady_state").is_none() {
+    if model_based && has_lut && c.get("steady_state").is_none() {
         insert(c, "steady_state", Value::from("lut"));
     }
     if !(needs_model || needs_trailer || open_articulated) {

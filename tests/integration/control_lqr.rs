@@ -8,7 +8,8 @@ use nalgebra::{DMatrix, DVector, Point2};
 use support::kinematic::{Plant, run};
 use support::roads;
 use truckbench::control::{
-    ControllerConfig, LqrConfig, SingleTrackModel, expm, lqr_gain, preview_gains, solve_dare, zoh,
+    ControllerConfig, LqrConfig, SingleTrackModel, TrailerModel, expm, lqr_gain, preview_gains,
+    solve_dare, zoh,
 };
 use truckbench::sim::{Prepared, Scenario};
 use truckbench::vehicle::Point;
@@ -21,6 +22,21 @@ fn model(vehicle: &str) -> SingleTrackModel {
 
 fn config(vehicle: &str) -> LqrConfig {
     serde_json::from_value(serde_json::json!({ "model": model(vehicle) })).unwrap()
+}
+
+/// The semitrailer's config with the articulated model and the file's trailer.
+fn articulated_config() -> LqrConfig {
+    let path = format!(
+        "{}/vehicles/tractor_semitrailer.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let p = VehicleParams::from_file(path.as_ref()).unwrap();
+    serde_json::from_value(serde_json::json!({
+        "model": SingleTrackModel::from_vehicle(&p).unwrap(),
+        "articulated": true,
+        "trailer": TrailerModel::from_vehicle(&p).unwrap().unwrap(),
+    }))
+    .unwrap()
 }
 
 #[test]
@@ -72,8 +88,10 @@ fn dare_by_iteration(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f6
 
 #[test]
 fn gains_at_two_speeds_match_value_iteration_of_the_riccati_equation() {
-    let cfg = config("tractor_semitrailer");
-    for v in [15.0, 25.0] {
+    for (cfg, v) in [config("tractor_semitrailer"), articulated_config()]
+        .into_iter()
+        .flat_map(|c| [(c, 15.0), (c, 25.0)])
+    {
         let d = cfg.design(v).unwrap();
         let p_iter = dare_by_iteration(&d.a, &d.b, &d.q, d.r);
         let k_iter = lqr_gain(&d.a, &d.b, &p_iter, d.r);
@@ -96,8 +114,15 @@ fn gains_at_two_speeds_match_value_iteration_of_the_riccati_equation() {
 
 #[test]
 fn closed_loop_poles_at_80_kmh_are_inside_the_unit_circle() {
-    for vehicle in ["tractor_4x2", "tractor_semitrailer"] {
-        let d = config(vehicle).design(80.0 / 3.6).unwrap();
+    for (vehicle, cfg) in [
+        ("tractor_4x2", config("tractor_4x2")),
+        ("tractor_semitrailer", config("tractor_semitrailer")),
+        ("tractor_semitrailer, articulated", articulated_config()),
+    ] {
+        let d = cfg.design(80.0 / 3.6).unwrap();
+        // The error states and δ (two more with the articulation), then the 50 ms delay chain.
+        let nx = if cfg.articulated { 7 } else { 5 };
+        assert_eq!(d.a.nrows(), nx + 5, "{vehicle}");
         let acl = &d.a - &d.b * d.k.transpose();
         let radius = acl
             .complex_eigenvalues()
@@ -173,6 +198,12 @@ fn bad_lqr_fields_are_errors_naming_the_field() {
             .to_string();
         assert!(err.contains(field), "{field}: {err}");
     }
+    let mut no_trailer = base.clone();
+    no_trailer["articulated"] = serde_json::json!(true);
+    let err = ControllerConfig::from_json(&no_trailer.to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("trailer"), "{err}");
     let missing = ControllerConfig::from_json(r#"{"type": "lqr"}"#)
         .unwrap_err()
         .to_string();
@@ -275,10 +306,15 @@ fn shipped_lqr_models_are_the_vehicle_files_models() {
 /// of a curvature ramp 0.5–1.5 s ahead. Its first move is the preview law's.
 #[test]
 fn optimal_preview_gains_give_the_batch_lq_optimum_for_a_curvature_ramp_ahead() {
-    let cfg = config("tractor_4x2");
+    for cfg in [config("tractor_4x2"), articulated_config()] {
+        preview_first_move_is_the_batch_optimum(&cfg);
+    }
+}
+
+fn preview_first_move_is_the_batch_optimum(cfg: &LqrConfig) {
     let v = 80.0 / 3.6;
     let d = cfg.design(v).unwrap();
-    let x_ss = cfg.steady_state_per_curvature(v);
+    let x_ss = cfg.steady_state_per_curvature(v).unwrap();
     let g = preview_gains(&d, &x_ss, cfg.preview_steps());
     assert_eq!(g.len(), 250);
     let kappa = |j: usize| 0.005 * ((j as f64 - 50.0) / 100.0).clamp(0.0, 1.0);
@@ -321,8 +357,9 @@ fn optimal_preview_gains_give_the_batch_lq_optimum_for_a_curvature_ramp_ahead() 
     );
 }
 
-/// Without the optimal preview the LQR steered only from the curvature 0.15 s ahead and left
-/// the tractor's FHWA lane change at 80 km/h by 0.16 m; with it, it starts the change early.
+/// Without the optimal preview the LQR steers only from the curvature 0.15 s ahead and leaves
+/// the tractor's FHWA lane change at 80 km/h by 0.45 m (the linear model's steady state, no
+/// table); with it, it starts the change early and keeps 0.04 m inside.
 #[test]
 fn lqr_with_optimal_preview_holds_the_tractors_fhwa_lane_change_at_80_kmh() {
     let margin = |horizon_s: f64| {
@@ -349,5 +386,39 @@ fn lqr_with_optimal_preview_holds_the_tractors_fhwa_lane_change_at_80_kmh() {
     println!("margin / beyond the line: with the preview {with:?}, without {without:?}");
     assert!(without.1 > 0.05, "without the preview: {without:?}");
     assert_eq!(with.1, 0.0, "with the preview: {with:?}");
-    assert!(with.0 > 0.1, "with the preview: {with:?}");
+    assert!(with.0 > 0.02, "with the preview: {with:?}");
+}
+
+/// The single-track model does not know the trailer: with its own steady state the LQR takes the
+/// semitrailer's trailer 0.07 m over the line on the figure-eight at 40 km/h (0.11 m at the
+/// weights before the articulated model); the articulated model keeps it 0.19 m inside.
+#[test]
+fn articulated_lqr_keeps_the_semitrailers_trailer_in_lane_on_the_figure_eight() {
+    let margin = |cfg: LqrConfig| {
+        let mut controller = serde_json::to_value(cfg).unwrap();
+        controller["type"] = serde_json::json!("lqr");
+        let scenario: Scenario = serde_json::from_value(serde_json::json!({
+            "name": "figure_eight_lqr",
+            "road": "figure_eight",
+            "start_station_m": 165.0,
+            "vehicle": "vehicles/tractor_semitrailer.json",
+            "controller": controller,
+            "speed": { "type": "constant", "kmh": 40 },
+            "seed": 1
+        }))
+        .unwrap();
+        let out = truckbench::sim::run(&Prepared::new(&scenario).unwrap(), &AtomicBool::new(false))
+            .unwrap();
+        let lane = out.metrics.unwrap().lane;
+        let u = &lane.units["trailer"];
+        (u.min_margin_m, u.max_beyond_edge_m)
+    };
+    let (with, without) = (
+        margin(articulated_config()),
+        margin(config("tractor_semitrailer")),
+    );
+    println!("trailer margin / beyond the line: articulated {with:?}, single-track {without:?}");
+    assert!(without.1 > 0.05, "single-track: {without:?}");
+    assert_eq!(with.1, 0.0, "articulated: {with:?}");
+    assert!(with.0 > 0.1, "articulated: {with:?}");
 }

@@ -169,45 +169,53 @@ fn the_robustness_suites_run_every_sweep_with_the_baselines_too() {
     );
 }
 
-/// An `mpc` left at its defaults in a scenario predicts with the articulated model when the
-/// vehicle has a trailer and regulates about the table's steady state when the scenario has a
-/// table; a field the scenario gives is kept, and the run's config says what ran.
+/// An `lqr` or `mpc` left at its defaults in a scenario designs with the articulated model when
+/// the vehicle has a trailer and regulates about the table's steady state when the scenario has
+/// a table; a field the scenario gives is kept, and the run's config says what ran.
 #[test]
-fn a_scenario_mpc_takes_the_articulated_model_and_the_table_from_its_vehicle() {
-    use truckbench::control::SteadyStateSource;
-    let text = r#"{
-        "name": "mpc_defaults",
-        "defaults": { "road": "straight", "controller": { "type": "mpc" },
-                      "speed": { "type": "constant", "kmh": 60 } },
-        "scenarios": [
-            { "name": "semi", "vehicle": "vehicles/tractor_semitrailer.json",
-              "lut": "vehicles/tractor_semitrailer.lut.json" },
-            { "name": "semi_no_table", "vehicle": "vehicles/tractor_semitrailer.json" },
-            { "name": "tractor", "vehicle": "vehicles/tractor_4x2.json",
-              "lut": "vehicles/tractor_4x2.lut.json" },
-            { "name": "semi_single_track", "vehicle": "vehicles/tractor_semitrailer.json",
-              "lut": "vehicles/tractor_semitrailer.lut.json",
-              "controller": { "articulated": false, "steady_state": "model" } }
-        ]
-    }"#;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let suite = Suite::parse(text, &root.join("mpc_defaults.json"), root).unwrap();
-    let got: Vec<(bool, bool, SteadyStateSource)> = suite
-        .scenarios
-        .iter()
-        .map(|s| match &s.controller {
-            ControllerConfig::Mpc(m) => (m.articulated, m.trailer.is_some(), m.steady_state),
-            other => panic!("{} is not an mpc", other.kind()),
-        })
-        .collect();
-    use SteadyStateSource::{Lut, Model};
-    assert_eq!(
-        got,
-        [
-            (true, true, Lut),
-            (true, true, Model),
-            (false, false, Lut),
-            (false, false, Model)
-        ]
-    );
+fn a_scenario_model_based_controller_takes_the_articulated_model_and_the_table_from_its_vehicle() {
+    use truckbench::control::SteadyStateSource::{self, Lut, Model};
+    for kind in ["lqr", "mpc"] {
+        let text = r#"{
+            "name": "model_defaults",
+            "defaults": { "road": "straight", "controller": { "type": "KIND" },
+                          "speed": { "type": "constant", "kmh": 60 } },
+            "scenarios": [
+                { "name": "semi", "vehicle": "vehicles/tractor_semitrailer.json",
+                  "lut": "vehicles/tractor_semitrailer.lut.json" },
+                { "name": "semi_no_table", "vehicle": "vehicles/tractor_semitrailer.json" },
+                { "name": "tractor", "vehicle": "vehicles/tractor_4x2.json",
+                  "lut": "vehicles/tractor_4x2.lut.json" },
+                { "name": "semi_single_track", "vehicle": "vehicles/tractor_semitrailer.json",
+                  "lut": "vehicles/tractor_semitrailer.lut.json",
+                  "controller": { "articulated": false, "steady_state": "model" } }
+            ]
+        }"#
+        .replace("KIND", kind);
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let suite = Suite::parse(&text, &root.join("model_defaults.json"), root).unwrap();
+        let got: Vec<(bool, bool, SteadyStateSource)> = suite
+            .scenarios
+            .iter()
+            .map(|s| match &s.controller {
+                ControllerConfig::Mpc(m) => (m.articulated, m.trailer.is_some(), m.steady_state),
+                ControllerConfig::Lqr(m) => (m.articulated, m.trailer.is_some(), m.steady_state),
+                other => panic!("{} is not model-based", other.kind()),
+            })
+            .collect();
+        assert!(
+            suite.scenarios.iter().all(|s| s.controller.kind() == kind),
+            "{kind}"
+        );
+        assert_eq!(
+            got,
+            [
+                (true, true, Lut),
+                (true, true, Model),
+                (false, false, Lut),
+                (false, false, Model)
+            ],
+            "{kind}"
+        );
+    }
 }
