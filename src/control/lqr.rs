@@ -46,7 +46,8 @@ use std::sync::Arc;
 use super::articulated::TrailerModel;
 use super::baselines::Core;
 use super::steady::{
-    self, DesignModel, MAX_CHANNELS, SteadyStateSource, SteadyStates, TrailerWeights, is_false,
+    self, DesignModel, MAX_CHANNELS, SteadyScratch, SteadyStateSource, SteadyStates,
+    TrailerWeights, is_false,
 };
 use super::{
     CONTROL_PERIOD_S, ControlError, ControlGeometry, ControllerInternals, CurvatureToSteer,
@@ -355,10 +356,12 @@ impl Default for PreviewConfig {
     }
 }
 
-/// Control steps between the curvature samples of the optimal preview: its gains are per step,
-/// the curvature is read every 50 ms and interpolated linearly between (exact for a path whose
-/// curvature is linear over 50 ms of travel), which keeps the step's cost down.
-const PREVIEW_STRIDE: usize = 5;
+/// Control steps between the samples of the optimal preview: its gains are per step, the steady
+/// state is read every 100 ms and interpolated linearly between (exact for one linear over
+/// 100 ms of travel), which keeps the step's cost down: 26 samples over 2.5 s, each a road
+/// evaluation and, with `steady_state: lut`, a table lookup. Against 50 ms: step p50 18 → 10 µs,
+/// the paper manoeuvres' margins within 2 mm.
+const PREVIEW_STRIDE: usize = 10;
 
 /// Longest optimal preview, s: 1,000 control steps.
 const MAX_PREVIEW_S: f64 = 10.0;
@@ -692,6 +695,7 @@ pub struct Lqr {
     /// ([`preview_sample_weights`]); empty without the optimal preview.
     preview_weights: Vec<Vec<Vec<f64>>>,
     steady: SteadyStates,
+    scratch: PreviewScratch,
     /// u_{k−1}, …, u_{k−d}: the controller's own saturated outputs.
     history_rad: Vec<f64>,
     /// The articulation at the previous step, for its rate (articulated model only).
@@ -751,6 +755,7 @@ impl Lqr {
             preview_weights,
             history_rad: vec![f64::NAN; n_history],
             prev_articulation_rad: None,
+            scratch: PreviewScratch::default(),
             core: Core::new(cfg.limits),
         })
     }
@@ -763,36 +768,11 @@ impl Lqr {
         }
     }
 
-    /// Σ_i Σ_c weight(i, c)·v_c(s_i) over the steady-state channels v_c at the stations s_i,
-    /// and whether the table saturated at one of them.
-    fn weighted_steady(
-        &self,
-        obs: &Observation,
-        stations: impl Iterator<Item = f64>,
-        speed_mps: f64,
-        sigma: &[f64],
-        weight: impl Fn(usize, usize) -> f64,
-    ) -> (f64, bool) {
-        let design_v = speed_mps.max(self.cfg.schedule.min_speed_mps);
-        let mut values = [0.0; MAX_CHANNELS];
-        let values = &mut values[..sigma.len()];
-        let (mut sum, mut saturated) = (0.0, false);
-        for (i, s) in stations.enumerate() {
-            saturated |= self.steady.at(obs.road, design_v, s, sigma, values);
-            sum += values
-                .iter()
-                .enumerate()
-                .map(|(c, x)| weight(i, c) * x)
-                .sum::<f64>();
-        }
-        (sum, saturated)
-    }
-
     /// The optimal preview's command change: each channel's steady state sampled from station
     /// `s_m` on, weighted at the speed's blend of the design speeds around it; and whether the
     /// table saturated at a sample.
     fn preview_command(
-        &self,
+        &mut self,
         obs: &Observation,
         s_m: f64,
         speed_mps: f64,
@@ -805,9 +785,11 @@ impl Lqr {
         let ds = speed_mps * CONTROL_PERIOD_S * PREVIEW_STRIDE as f64;
         let stations = (0..first[0].len()).map(|i| s_m + i as f64 * ds);
         let (w_lo, w_hi) = (&self.preview_weights[lo], &self.preview_weights[hi]);
-        self.weighted_steady(obs, stations, speed_mps, sigma, |i, c| {
-            w_lo[c][i] * (1.0 - t) + w_hi[c][i] * t
-        })
+        let v = speed_mps.max(self.cfg.schedule.min_speed_mps);
+        self.scratch
+            .weighted(&self.steady, obs, stations, v, sigma, |i, c| {
+                w_lo[c][i] * (1.0 - t) + w_hi[c][i] * t
+            })
     }
 
     /// The stations of the preview window centred v·τ ahead of station `s_m`.
@@ -821,7 +803,7 @@ impl Lqr {
 
     /// Mean steady steer over the preview window, and whether the table saturated in it.
     fn preview_steer(
-        &self,
+        &mut self,
         obs: &Observation,
         s_m: f64,
         speed_mps: f64,
@@ -829,9 +811,11 @@ impl Lqr {
     ) -> (f64, bool) {
         let stations = self.window_stations(s_m, speed_mps);
         let mean = 1.0 / PREVIEW_SAMPLES as f64;
-        self.weighted_steady(obs, stations, speed_mps, sigma, |_, c| {
-            if c == 1 { mean } else { 0.0 }
-        })
+        let v = speed_mps.max(self.cfg.schedule.min_speed_mps);
+        self.scratch
+            .weighted(&self.steady, obs, stations, v, sigma, |_, c| {
+                if c == 1 { mean } else { 0.0 }
+            })
     }
 
     /// Mean path curvature over the preview window (the `curvature_cmd` internal).
@@ -841,6 +825,54 @@ impl Lqr {
             .map(|s| obs.road.eval_plan(s.min(end)).curvature_1pm)
             .sum::<f64>()
             / PREVIEW_SAMPLES as f64
+    }
+}
+
+/// The optimal preview's work between steps: the stations, the steady state at each, the
+/// table's lookups (a step allocates nothing once they have grown).
+#[derive(Default)]
+struct PreviewScratch {
+    stations: Vec<f64>,
+    values: Vec<[f64; MAX_CHANNELS]>,
+    steady: SteadyScratch,
+}
+
+impl PreviewScratch {
+    /// Σ_i Σ_c weight(i, c)·v_c(s_i) over the steady-state channels v_c at the stations s_i at
+    /// design speed `speed_mps`, and whether the table saturated at one of them.
+    fn weighted(
+        &mut self,
+        steady: &SteadyStates,
+        obs: &Observation,
+        stations: impl Iterator<Item = f64>,
+        speed_mps: f64,
+        sigma: &[f64],
+        weight: impl Fn(usize, usize) -> f64,
+    ) -> (f64, bool) {
+        self.stations.clear();
+        self.stations.extend(stations);
+        self.values.resize(self.stations.len(), [0.0; MAX_CHANNELS]);
+        let saturated = steady.along(
+            obs.road,
+            speed_mps,
+            &self.stations,
+            sigma,
+            &mut self.steady,
+            &mut self.values,
+        );
+        let sum = self
+            .values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v[..sigma.len()]
+                    .iter()
+                    .enumerate()
+                    .map(|(c, x)| weight(i, c) * x)
+                    .sum::<f64>()
+            })
+            .sum();
+        (sum, saturated)
     }
 }
 

@@ -24,6 +24,23 @@ pub trait CurvatureToSteer: Send + Sync {
     /// before sideslip was recorded).
     fn steady_sideslip_rad(&self, point: &Point, speed_mps: f64, curvature_1pm: f64)
     -> Option<f64>;
+    /// [`Self::steer_for`] and [`Self::steady_sideslip_rad`] at each curvature of `curvatures_1pm`
+    /// at one speed, into `out` (a table finds its cells once for all of them: the model-based
+    /// controllers read the steady state at every previewed point each step).
+    fn steady_for_each(
+        &self,
+        point: &Point,
+        speed_mps: f64,
+        curvatures_1pm: &[f64],
+        out: &mut [(SteerLookup, Option<f64>)],
+    ) {
+        for (&k, o) in curvatures_1pm.iter().zip(out) {
+            *o = (
+                self.steer_for(point, speed_mps, k),
+                self.steady_sideslip_rad(point, speed_mps, k),
+            );
+        }
+    }
 }
 
 /// Which map the clothoid controller uses.

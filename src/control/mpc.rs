@@ -25,7 +25,7 @@
 //!    A step whose solve does not return `Solved`/`AlmostSolved` sends the unconstrained
 //!    optimum (through the shared saturations) and reports the status as an event.
 //!
-//! The trailer of a tractor-semitrailer is not modelled (as for the LQR) unless `articulated`
+//! The trailer of a tractor-semitrailer is not modelled unless `articulated` (as for the LQR)
 //! is set: then the prediction model is the linear tractor-semitrailer model of
 //! [`super::articulated`], with the articulation Γ and its rate (Γ̇ by difference of the
 //! observed articulation over one control period) in z̃ before δ, and its own steady state.

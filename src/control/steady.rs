@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::articulated::{self, TrailerModel};
 use super::lqr::{LqrWeights, SingleTrackModel};
-use super::{ControlError, CurvatureToSteer, invalid, non_negative};
+use super::{ControlError, CurvatureToSteer, SteerLookup, invalid, non_negative};
 use crate::road::{Road, wrap_angle};
 use crate::units::G_MPS2;
 use crate::vehicle::Point;
@@ -223,37 +223,131 @@ impl SteadyStates {
         sigma: &[f64],
         out: &mut [f64],
     ) -> bool {
-        let rp = road.eval(s_m.min(road.length_m()));
-        let (kappa, e) = (rp.curvature_1pm, rp.superelevation);
-        let bank_1pm = G_MPS2 * e / ((1.0 + e * e).sqrt() * speed_mps * speed_mps);
+        let shape = self.shape(road, speed_mps, s_m);
+        let mut look = [NO_LOOKUP];
+        if let Some(lut) = &self.lut {
+            lut.steady_for_each(&self.cg, speed_mps, &[shape.kappa_eff()], &mut look);
+        }
+        self.assemble(&shape, sigma, look[0], out)
+    }
+
+    /// [`Self::at`] at every station of `stations`, into `out` (one row per station); the table
+    /// finds its cells once for all of them. `scratch` holds the work between calls.
+    pub fn along(
+        &self,
+        road: &Road,
+        speed_mps: f64,
+        stations: &[f64],
+        sigma: &[f64],
+        scratch: &mut SteadyScratch,
+        out: &mut [[f64; MAX_CHANNELS]],
+    ) -> bool {
+        let SteadyScratch {
+            shapes,
+            kappa_eff,
+            looks,
+        } = scratch;
+        shapes.clear();
+        shapes.extend(stations.iter().map(|&s| self.shape(road, speed_mps, s)));
+        looks.clear();
+        looks.resize(stations.len(), NO_LOOKUP);
+        if let Some(lut) = &self.lut {
+            kappa_eff.clear();
+            kappa_eff.extend(shapes.iter().map(RoadShape::kappa_eff));
+            lut.steady_for_each(&self.cg, speed_mps, kappa_eff, looks);
+        }
+        let mut saturated = false;
+        for ((shape, look), o) in shapes.iter().zip(looks.iter()).zip(out.iter_mut()) {
+            saturated |= self.assemble(shape, sigma, *look, &mut o[..sigma.len()]);
+        }
+        saturated
+    }
+
+    /// What the steady state at station `s_m` reads off the road.
+    fn shape(&self, road: &Road, speed_mps: f64, s_m: f64) -> RoadShape {
+        let s_m = s_m.clamp(0.0, road.length_m());
+        let (rp, e) = road.eval_plan_banked(s_m);
+        let kappa = rp.curvature_1pm;
         // The trailer's articulation follows the curvature the combination has driven over,
         // not the curvature under the tractor: its channel takes the path's mean curvature over
         // the trailer's length behind (ψ(s) − ψ(s − L))/L, which on a constant curve is κ.
         let kappa_behind = match self.trailer_length_m {
-            Some(l) if rp.s_m > 1.0 => {
-                let l = l.min(rp.s_m);
-                wrap_angle(rp.heading_rad - road.eval(rp.s_m - l).heading_rad) / l
+            Some(l) if s_m > 1.0 => {
+                let l = l.min(s_m);
+                wrap_angle(rp.heading_rad - road.eval_plan(s_m - l).heading_rad) / l
             }
             _ => kappa,
         };
+        RoadShape {
+            kappa,
+            bank_1pm: G_MPS2 * e / ((1.0 + e * e).sqrt() * speed_mps * speed_mps),
+            kappa_behind,
+        }
+    }
+
+    /// The channel values of one station from its road shape and, with the table, its lookup
+    /// at κ_eff; returns whether the table saturated.
+    fn assemble(
+        &self,
+        shape: &RoadShape,
+        sigma: &[f64],
+        look: (SteerLookup, Option<f64>),
+        out: &mut [f64],
+    ) -> bool {
+        let RoadShape {
+            kappa, bank_1pm, ..
+        } = *shape;
         for (c, ((o, s), k)) in out.iter_mut().zip(sigma).zip(&self.kinematic).enumerate() {
             let kc = if c == ARTICULATION_CHANNEL {
-                kappa_behind
+                shape.kappa_behind
             } else {
                 kappa
             };
             *o = k * kc + (s - k) * (kc - bank_1pm);
         }
-        let kappa_eff = kappa - bank_1pm;
-        let Some(lut) = &self.lut else {
+        if self.lut.is_none() {
             return false;
-        };
-        let look = lut.steer_for(&self.cg, speed_mps, kappa_eff);
-        out[1] = look.steer_rad + self.kinematic[1] * (kappa - kappa_eff);
+        }
+        let kappa_eff = shape.kappa_eff();
+        let (steer, sideslip) = look;
+        out[1] = steer.steer_rad + self.kinematic[1] * (kappa - kappa_eff);
         // The heading error of a body whose velocity runs along the path is minus its sideslip.
-        if let Some(beta) = lut.steady_sideslip_rad(&self.cg, speed_mps, kappa_eff) {
+        if let Some(beta) = sideslip {
             out[0] = -beta + self.kinematic[0] * (kappa - kappa_eff);
         }
-        look.saturated
+        steer.saturated
     }
 }
+
+/// A station's road data for its steady state: the path curvature, the part of it the bank
+/// carries, g·e/(√(1 + e²)·v²), and the mean curvature over the trailer's length behind.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RoadShape {
+    kappa: f64,
+    bank_1pm: f64,
+    kappa_behind: f64,
+}
+
+impl RoadShape {
+    /// The curvature whose lateral force the tyres carry.
+    fn kappa_eff(&self) -> f64 {
+        self.kappa - self.bank_1pm
+    }
+}
+
+/// Work buffers of [`SteadyStates::along`], kept by the controller so a step allocates nothing.
+#[derive(Debug, Default)]
+pub(super) struct SteadyScratch {
+    shapes: Vec<RoadShape>,
+    kappa_eff: Vec<f64>,
+    looks: Vec<(SteerLookup, Option<f64>)>,
+}
+
+/// A lookup slot before the table fills it.
+const NO_LOOKUP: (SteerLookup, Option<f64>) = (
+    SteerLookup {
+        steer_rad: 0.0,
+        saturated: false,
+    },
+    None,
+);

@@ -117,27 +117,31 @@ impl PointCurves {
 
 /// A weighted sum of curves: the map at one (point, speed) query.
 struct Blend<'a> {
-    terms: Vec<(f64, &'a Curve)>,
+    /// Up to two points × two speed rows, in a fixed array: a lookup runs per control step and,
+    /// for the model-based controllers, per previewed point, so it allocates nothing.
+    slots: [Option<(f64, &'a Curve)>; 4],
     saturated: bool,
 }
 
-impl Blend<'_> {
+impl<'a> Blend<'a> {
+    fn terms(&self) -> impl Iterator<Item = &(f64, &'a Curve)> {
+        self.slots.iter().flatten()
+    }
+
     fn steer(&self, k: f64) -> f64 {
-        self.terms.iter().map(|(w, c)| w * c.steer(k)).sum()
+        self.terms().map(|(w, c)| w * c.steer(k)).sum()
     }
 
     /// Blended β(|κ|); None when a blended row has no sideslip.
     fn sideslip(&self, k: f64) -> Option<f64> {
-        self.terms
-            .iter()
+        self.terms()
             .map(|(w, c)| c.sideslip(k).map(|b| w * b))
             .sum()
     }
 
     /// Largest |κ| inside every blended row.
     fn inside_limit(&self) -> f64 {
-        self.terms
-            .iter()
+        self.terms()
             .map(|(_, c)| c.max_curvature())
             .fold(f64::INFINITY, f64::min)
     }
@@ -145,8 +149,7 @@ impl Blend<'_> {
     /// Exact inverse of [`Blend::steer`]: the blend is piecewise linear on the union of the knots.
     fn curvature(&self, d: f64) -> f64 {
         let mut ks: Vec<f64> = self
-            .terms
-            .iter()
+            .terms()
             .flat_map(|(_, c)| c.knots.iter().map(|k| k.0))
             .collect();
         ks.sort_by(f64::total_cmp);
@@ -245,7 +248,8 @@ impl LutMap {
                 }
             }
         };
-        let mut terms = Vec::with_capacity(4);
+        let mut slots = [None; 4];
+        let mut free = slots.iter_mut();
         for (p, wp) in pts {
             if wp == 0.0 {
                 continue;
@@ -254,12 +258,12 @@ impl LutMap {
             let (rows, outside) = pc.bracket(speed_mps);
             saturated |= outside;
             for (r, wr) in rows {
-                if wr > 0.0 {
-                    terms.push((wp * wr, &pc.curves[r]));
+                if let (true, Some(slot)) = (wr > 0.0, free.next()) {
+                    *slot = Some((wp * wr, &pc.curves[r]));
                 }
             }
         }
-        Some(Blend { terms, saturated })
+        Some(Blend { slots, saturated })
     }
 }
 
@@ -274,17 +278,7 @@ fn query(point: &Point) -> PointQuery {
 
 impl CurvatureToSteer for LutMap {
     fn steer_for(&self, point: &Point, speed_mps: f64, curvature_1pm: f64) -> SteerLookup {
-        let Some(b) = self.blend(point, speed_mps) else {
-            return SteerLookup {
-                steer_rad: 0.0,
-                saturated: true,
-            };
-        };
-        let k = curvature_1pm.abs();
-        SteerLookup {
-            steer_rad: b.steer(k).copysign(curvature_1pm),
-            saturated: b.saturated || k > b.inside_limit(),
-        }
+        steer_of(self.blend(point, speed_mps).as_ref(), curvature_1pm)
     }
 
     fn curvature_for(&self, point: &Point, speed_mps: f64, steer_rad: f64) -> f64 {
@@ -298,11 +292,45 @@ impl CurvatureToSteer for LutMap {
         speed_mps: f64,
         curvature_1pm: f64,
     ) -> Option<f64> {
-        let beta = self
-            .blend(point, speed_mps)?
-            .sideslip(curvature_1pm.abs())?;
-        Some(if curvature_1pm < 0.0 { -beta } else { beta })
+        sideslip_of(self.blend(point, speed_mps).as_ref()?, curvature_1pm)
     }
+
+    fn steady_for_each(
+        &self,
+        point: &Point,
+        speed_mps: f64,
+        curvatures_1pm: &[f64],
+        out: &mut [(SteerLookup, Option<f64>)],
+    ) {
+        let b = self.blend(point, speed_mps);
+        for (&k, o) in curvatures_1pm.iter().zip(out) {
+            *o = (
+                steer_of(b.as_ref(), k),
+                b.as_ref().and_then(|b| sideslip_of(b, k)),
+            );
+        }
+    }
+}
+
+/// The steer of a blend at a signed curvature; saturated without a blend.
+fn steer_of(b: Option<&Blend<'_>>, curvature_1pm: f64) -> SteerLookup {
+    let Some(b) = b else {
+        return SteerLookup {
+            steer_rad: 0.0,
+            saturated: true,
+        };
+    };
+    let k = curvature_1pm.abs();
+    SteerLookup {
+        steer_rad: b.steer(k).copysign(curvature_1pm),
+        saturated: b.saturated || k > b.inside_limit(),
+    }
+}
+
+/// The sideslip of a blend at a signed curvature.
+fn sideslip_of(b: &Blend<'_>, curvature_1pm: f64) -> Option<f64> {
+    let beta = b.sideslip(curvature_1pm.abs())?;
+    Some(if curvature_1pm < 0.0 { -beta } else { beta })
 }
 
 #[cfg(test)]
@@ -397,6 +425,33 @@ mod tests {
         let right = map.steady_sideslip_rad(&point, v, -k).unwrap();
         assert_eq!(right, -left);
         assert_eq!(map.steady_sideslip_rad(&point, v, 0.0), Some(0.0));
+    }
+
+    #[test]
+    fn batch_lookup_gives_each_single_lookup() {
+        let map = LutMap::new(&table(model));
+        let point = Point::Centreline {
+            behind_steer_axle_m: 1.2,
+        };
+        let v = 17.0;
+        // Both signs, zero, between knots and beyond the table's edge (saturated).
+        let ks = [-0.004, -0.0005, 0.0, 0.0013, 0.003, 0.5];
+        let mut out = [(
+            SteerLookup {
+                steer_rad: f64::NAN,
+                saturated: false,
+            },
+            None,
+        ); 6];
+        map.steady_for_each(&point, v, &ks, &mut out);
+        for (&k, got) in ks.iter().zip(&out) {
+            let single = (
+                map.steer_for(&point, v, k),
+                map.steady_sideslip_rad(&point, v, k),
+            );
+            assert_eq!(*got, single, "κ = {k}");
+        }
+        assert!(out[5].0.saturated);
     }
 
     #[test]

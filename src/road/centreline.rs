@@ -285,6 +285,16 @@ impl Centreline {
         self.plan_at(i, &HermiteBasis::at(t))
     }
 
+    /// [`Self::eval_plan`] and the superelevation, as `eval` gives them, without the profile.
+    pub fn eval_plan_banked(&self, s_m: f64) -> (PlanPoint, f64) {
+        let (i, t) = self.locate(s_m);
+        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        (
+            self.plan_at(i, &HermiteBasis::at(t)),
+            lerp(a.superelevation, b.superelevation, t),
+        )
+    }
+
     /// Plane position on segment `i` with its derivatives with respect to s. The Hermite runs
     /// on coordinates relative to node `a`, so the derivatives (heading, curvature) do not
     /// lose digits to the road's distance from the world origin.

@@ -122,6 +122,12 @@ impl Road {
         self.centreline.eval_plan(s_m)
     }
 
+    /// Ground-plane geometry and the superelevation, as [`Self::eval`] gives them, without the
+    /// profile.
+    pub fn eval_plan_banked(&self, s_m: f64) -> (PlanPoint, f64) {
+        self.centreline.eval_plan_banked(s_m)
+    }
+
     /// Project a world point; with `s_prev_m` the search is windowed (±`window_m`) around the
     /// previous station so hairpins and the figure-eight crossing never jump branches.
     pub fn project(
