@@ -501,13 +501,12 @@ impl LqrConfig {
     /// augmented state, Σ_c σ_c·b_c.
     pub fn steady_state_per_curvature(&self, speed_mps: f64) -> Result<DVector<f64>, ControlError> {
         let sigma = self.design_model().steady_state_per_curvature(speed_mps)?;
-        Ok(self
-            .channels()
+        let channels = self.channels();
+        let n = channels[0].len();
+        Ok(channels
             .iter()
             .zip(&sigma)
-            .fold(DVector::zeros(self.channels()[0].len()), |x, (b, s)| {
-                x + b * *s
-            }))
+            .fold(DVector::zeros(n), |x, (b, s)| x + b * *s))
     }
 
     /// Control steps of the optimal preview.
@@ -942,15 +941,16 @@ impl LateralController for Lqr {
         }
         let mut now = [0.0; MAX_CHANNELS];
         let now = &mut now[..sigma.len()];
-        let mut saturated = self.steady.at(obs.road, design_v, pr.s_m, sigma, now);
-        let (steer_ff, kappa_ff, mut du) = if optimal_preview {
+        let (saturated, steer_ff, kappa_ff, mut du) = if optimal_preview {
             let (du, sat) = self.preview_command(obs, pr.s_m, v, sigma);
-            saturated |= sat;
-            (now[1], kappa_now, du)
+            // The preview's first sample is this station, at the design speed: its steady state.
+            now.copy_from_slice(&self.scratch.values[0][..now.len()]);
+            (sat, now[1], kappa_now, du)
         } else {
+            let sat_now = self.steady.at(obs.road, design_v, pr.s_m, sigma, now);
             let (steer, sat) = self.preview_steer(obs, pr.s_m, v, sigma);
-            saturated |= sat;
-            (steer, self.preview_curvature(obs, pr.s_m, v), 0.0)
+            let kappa_ff = self.preview_curvature(obs, pr.s_m, v);
+            (sat_now || sat, steer, kappa_ff, 0.0)
         };
         if self.history_rad[0].is_nan() {
             self.history_rad.fill(obs.steer_measured_rad);
