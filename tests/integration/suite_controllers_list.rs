@@ -219,3 +219,40 @@ fn a_scenario_model_based_controller_takes_the_articulated_model_and_the_table_f
         );
     }
 }
+
+/// `suite baseline_limits`, which the README's "where the laws stop" reads, runs each grid on
+/// the four lane-change runs of `suite controllers`, and its LQR points get the scenario
+/// defaults the shipped LQR runs with (articulated with the semitrailer, the table's steady
+/// state), so the grid measures the law that ships.
+#[test]
+fn the_baseline_limits_suite_runs_every_grid_point_on_both_lane_changes_and_vehicles() {
+    use truckbench::control::SteadyStateSource;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = root.join("suites/baseline_limits.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let suite = Suite::parse(&text, &path, root).unwrap();
+    let mut per_run = std::collections::BTreeMap::new();
+    for s in &suite.scenarios {
+        let semitrailer = s.vehicle.ends_with("tractor_semitrailer.json");
+        let run = format!("{}_{}", s.road, if semitrailer { "B" } else { "A" });
+        *per_run
+            .entry((run, s.controller.kind().to_string()))
+            .or_insert(0) += 1;
+        if let ControllerConfig::Lqr(l) = &s.controller {
+            assert_eq!(l.articulated, semitrailer, "{}", s.name);
+            assert_eq!(l.steady_state, SteadyStateSource::Lut, "{}", s.name);
+        }
+    }
+    let mut expected = std::collections::BTreeMap::new();
+    for run in [
+        "fhwa_lane_change_A",
+        "fhwa_lane_change_B",
+        "iso3888_1_A",
+        "iso3888_1_B",
+    ] {
+        for (kind, n) in [("lqr", 125), ("pure_pursuit", 96), ("stanley", 144)] {
+            expected.insert((run.to_string(), kind.to_string()), n);
+        }
+    }
+    assert_eq!(per_run, expected);
+}
