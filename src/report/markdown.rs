@@ -232,12 +232,14 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     if runs.is_empty() {
         return Ok(());
     }
+    leaderboard(md, res, &runs)?;
     writeln!(
         md,
-        "## Controller comparison (RMS CTE, m; max |a_y| in g; steer-rate RMS in rad/s)\n"
+        "## Controller comparison (CTE in m; max |a_y| in g; steer rate in rad/s, steer jerk in rad/s³; \
+         margin: the worst body corner to its lane line in m, negative beyond it; controller step in µs)\n"
     )?;
     let mut groups: BTreeMap<(String, String), Vec<&RunResult>> = BTreeMap::new();
-    for r in runs {
+    for r in &runs {
         groups
             .entry((r.road_label.clone(), r.vehicle_code.clone()))
             .or_default()
@@ -245,24 +247,83 @@ fn controller_section(md: &mut String, res: &SuiteResults) -> std::fmt::Result {
     }
     writeln!(
         md,
-        "| road | vehicle | controller | SA | TR | TT | max SA | max \\|a_y\\| | steer rate | status |"
+        "| road | vehicle | controller | SA | TR | TT | max SA | max TR | max TT | margin | max \\|a_y\\| | steer rate | steer jerk | step p50 / p99 | status |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )?;
     for ((road, veh), rs) in groups {
         for r in rs {
             writeln!(
                 md,
-                "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {} | {:?} |",
+                "| {road} | {veh} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {:?} |",
                 r.controller,
                 fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.drive_axle.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.trailer_axle?.rms)), 4),
                 fmt_opt(metric(r, |m| Some(m.cte_m.steer_axle.max_abs)), 3),
+                fmt_opt(metric(r, |m| Some(m.cte_m.drive_axle.max_abs)), 3),
+                fmt_opt(metric(r, |m| Some(m.cte_m.trailer_axle?.max_abs)), 3),
+                fmt_opt(robustness::min_margin_m(r), 3),
                 fmt_opt(metric(r, |m| Some(m.lat_accel_tractor_g.max_abs)), 3),
                 fmt_opt(metric(r, |m| Some(m.steer_rate_radps.rms)), 4),
+                fmt_opt(metric(r, |m| Some(m.steer_jerk_radps2?.rms)), 3),
+                fmt_opt(step_us(res, r, "controller_p50_us"), 1),
+                fmt_opt(step_us(res, r, "controller_p99_us"), 1),
                 r.status
             )?;
         }
+    }
+    writeln!(md)
+}
+
+/// A run's controller step time (`key` of its timing record), µs.
+fn step_us(res: &SuiteResults, r: &RunResult, key: &str) -> Option<f64> {
+    res.timing.runs.get(&r.name)?.get(key)?.as_f64()
+}
+
+/// One row per controller of the comparison: how many of its runs passed, its worst lane margin
+/// and where, and the median over its runs of each run's step-time p50 and p99.
+fn leaderboard(md: &mut String, res: &SuiteResults, runs: &[&RunResult]) -> std::fmt::Result {
+    let mut by_controller: BTreeMap<&str, Vec<&RunResult>> = BTreeMap::new();
+    for r in runs {
+        by_controller
+            .entry(r.controller.as_str())
+            .or_default()
+            .push(r);
+    }
+    writeln!(
+        md,
+        "## Leaderboard (per controller, over the runs of the comparison below)\n\n\
+         Step times are wall clock inside this suite, beside its other jobs: `truckbench bench` \
+         times each controller alone.\n"
+    )?;
+    writeln!(
+        md,
+        "| controller | passed | worst margin (m) | worst run | step p50 / p99 (µs) |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|")?;
+    for (controller, rs) in by_controller {
+        let passed = rs.iter().filter(|r| r.failures.is_empty()).count();
+        let worst = rs
+            .iter()
+            .filter_map(|r| Some((robustness::min_margin_m(r)?, r)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let median_us = |key| {
+            let mut v: Vec<f64> = rs.iter().filter_map(|r| step_us(res, r, key)).collect();
+            v.sort_by(f64::total_cmp);
+            (!v.is_empty()).then(|| crate::metrics::percentile_sorted(&v, 0.5))
+        };
+        writeln!(
+            md,
+            "| {controller} | {passed} / {} | {} | {} | {} / {} |",
+            rs.len(),
+            fmt_opt(worst.map(|w| w.0), 3),
+            worst.map_or("—", |w| w.1.name.as_str()),
+            fmt_opt(median_us("controller_p50_us"), 1),
+            fmt_opt(median_us("controller_p99_us"), 1)
+        )?;
     }
     writeln!(md)
 }

@@ -51,6 +51,7 @@ mod regression_suite_memory_flat;
 mod regression_sweep_labels_name_controllers_only;
 mod regression_trim_held_while_the_table_clips;
 mod regression_trim_holds_side_force;
+mod report_leaderboard;
 mod report_plots;
 mod results_schema;
 mod road_errors;
