@@ -769,13 +769,15 @@ impl Lqr {
 
     /// The optimal preview's command change: each channel's steady state sampled from station
     /// `s_m` on, weighted at the speed's blend of the design speeds around it; and whether the
-    /// table saturated at a sample.
+    /// table saturated at a sample. The first sample is station `s_m` itself: its steady state
+    /// goes into `now`.
     fn preview_command(
         &mut self,
         obs: &Observation,
         s_m: f64,
         speed_mps: f64,
         sigma: &[f64],
+        now: &mut [f64],
     ) -> (f64, bool) {
         let Some(first) = self.preview_weights.first() else {
             return (0.0, false);
@@ -785,10 +787,13 @@ impl Lqr {
         let stations = (0..first[0].len()).map(|i| s_m + i as f64 * ds);
         let (w_lo, w_hi) = (&self.preview_weights[lo], &self.preview_weights[hi]);
         let v = speed_mps.max(self.cfg.schedule.min_speed_mps);
-        self.scratch
+        let out = self
+            .scratch
             .weighted(&self.steady, obs, stations, v, sigma, |i, c| {
                 w_lo[c][i] * (1.0 - t) + w_hi[c][i] * t
-            })
+            });
+        now.copy_from_slice(&self.scratch.values[0][..now.len()]);
+        out
     }
 
     /// The stations of the preview window centred v·τ ahead of station `s_m`.
@@ -942,9 +947,7 @@ impl LateralController for Lqr {
         let mut now = [0.0; MAX_CHANNELS];
         let now = &mut now[..sigma.len()];
         let (saturated, steer_ff, kappa_ff, mut du) = if optimal_preview {
-            let (du, sat) = self.preview_command(obs, pr.s_m, v, sigma);
-            // The preview's first sample is this station, at the design speed: its steady state.
-            now.copy_from_slice(&self.scratch.values[0][..now.len()]);
+            let (du, sat) = self.preview_command(obs, pr.s_m, v, sigma, now);
             (sat, now[1], kappa_now, du)
         } else {
             let sat_now = self.steady.at(obs.road, design_v, pr.s_m, sigma, now);

@@ -257,8 +257,8 @@ impl LutMap {
             let pc = &self.points[p];
             let (rows, outside) = pc.bracket(speed_mps);
             saturated |= outside;
-            for (r, wr) in rows {
-                if let (true, Some(slot)) = (wr > 0.0, free.next()) {
+            for (r, wr) in rows.into_iter().filter(|&(_, wr)| wr > 0.0) {
+                if let Some(slot) = free.next() {
                     *slot = Some((wp * wr, &pc.curves[r]));
                 }
             }
